@@ -10,7 +10,7 @@ from .coprime import (coinner_lcf, coinner_lcf_gains, inner_rcf, inner_rcf_gains
                       transpose_ss, weighted_rcf)
 from .h2 import h2syn
 from .dk import (DKStep, MusynResult, check_grid, hinfsyn_k_step, magfit_d_fit, mu_d_step, musyn, sb10ad_k_step,
-                 scaled_plant)
+                 scaled_plant, skewed_musyn)
 from .hinf import hinfsyn
 from .l1 import L1Result, l1_lower_bound, l1_norm, l1syn
 from .lmi import LmiVariables, pole_region
@@ -33,6 +33,7 @@ from .lti import (
     stability_margin,
 )
 from .norms import h2norm, hinfnorm, hinfnorm_grid
+from .reduction import Reduction, balanced_truncation
 from .mu import Block, BlockStructure, MuBounds, SkewedMu, mu_bounds, mu_certificate, skewed_mu, upper_bound_value
 from .qdesign import Basis, Channel, Objective, QDesign, QDesignResult, Spec, fir, gobf, kautz, laguerre
 from .result import SynthesisResult
@@ -42,7 +43,7 @@ __all__ = [
     # plumbing and norms
     "GeneralizedPlant", "as_ss", "balance", "bilinear_to_continuous", "bilinear_to_discrete", "common_dt",
     "four_block", "freqresp", "frequency_points", "is_stable", "lft_lower", "lft_upper", "partition", "poles",
-    "stability_margin", "h2norm", "hinfnorm", "hinfnorm_grid",
+    "stability_margin", "h2norm", "hinfnorm", "hinfnorm_grid", "balanced_truncation", "Reduction",
     # certificates and assumptions
     "Certificate", "CertificateError", "Check", "AssumptionError", "check_riccati_assumptions",
     "check_stabilizable_detectable",
@@ -52,7 +53,7 @@ __all__ = [
     "Block", "BlockStructure", "MuBounds", "SkewedMu", "mu_bounds", "skewed_mu", "mu_certificate",
     "upper_bound_value",
     # D-K iteration and magnitude fits
-    "musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step", "mu_d_step",
+    "musyn", "skewed_musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step", "mu_d_step",
     "magfit_d_fit", "check_grid", "magfit", "overbound_fit", "sb10yd_fit", "MagFit", "fit_error",
     # coprime factorisations (Riccati)
     "inner_rcf", "inner_rcf_gains", "coinner_lcf", "coinner_lcf_gains", "normalized_rcf", "normalized_lcf",

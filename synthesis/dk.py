@@ -51,7 +51,7 @@ from .lti import (as_ss, bilinear_to_continuous, bilinear_to_discrete, freqresp,
 from .magfit import MagFit, magfit
 from .norms import hinfnorm
 
-__all__ = ["musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step",
+__all__ = ["musyn", "skewed_musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step",
            "mu_d_step", "magfit_d_fit", "check_grid"]
 
 
@@ -75,6 +75,7 @@ class DKStep:
     fit_errors: tuple[float, ...]
     seconds: float
     kind: str = "dk"
+    alpha: float | None = None
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,9 @@ class MusynResult:
     entry each belongs to; ``next_scalings``: the ``MagFit`` of ``K``'s own D-step data.
     ``stop_reason``; ``certificate``; ``seconds``.
     ``design_bounds``/``omega_fit``: ``K``'s D-step result and its grid (the D-scale data).
+    ``alpha`` (:func:`skewed_musyn` only): the performance level certified by the K-step,
+    ``‖D_l S_α F_l(P, K) D_r⁻¹‖∞ ≤ 1`` with the fitted scalings; ``mu``/``mu_lower`` are then the
+    *skewed* μ bounds on the check grid (``mu ≤ alpha``).
     """
 
     K: control.StateSpace
@@ -113,6 +117,7 @@ class MusynResult:
     seconds: float
     design_bounds: object = field(default=None, repr=False)
     omega_fit: np.ndarray | None = field(default=None, repr=False)
+    alpha: float | None = None
 
 
 # ------------------------------------------------------------------------------ the three steps
@@ -227,8 +232,10 @@ def magfit_d_fit(max_order: int = 4, order_tol: float = 0.01, tol: float = 1e-3,
     """A D-fit: :func:`synthesis.magfit.magfit` with automatic order selection up to ``max_order``
     (``tol``: relative accuracy of the fit error's bisection; 1e-3 is ample for a D-scale)."""
     def fit(omega, mag, dt=0.0, weights=None):
+        # continuous: no D-scale root beyond 100× the last design frequency (see magfit's max_root)
+        kw = {"max_root": 100.0 * float(np.max(omega)), **kwargs} if not dt else kwargs
         return magfit(omega, mag, None, dt=dt, max_order=max_order, order_tol=order_tol,
-                      weights=weights, tol=tol, **kwargs)
+                      weights=weights, tol=tol, **kw)
 
     return fit
 
@@ -506,6 +513,75 @@ def _fitted_bound(N, bs, slots, Ws, omega) -> np.ndarray:
     return np.linalg.svd(A, compute_uv=False)[:, 0]
 
 
+def _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma, check_factor, check_method,
+                 alpha=None):
+    """μ of ``F_l(P, K)`` on the check grid (≥ 10× denser than ``omega``, containing it) with the lower
+    bound, and the checks of the result's certificate.  ``alpha``: skewed mode — the bounds are the
+    skewed μ (:func:`synthesis.mu.skewed_mu`, last block = performance) and the fitted scalings are
+    checked on ``S_α N``.  Returns ``(om_c, bounds, upper, lower, checks)``; ``upper`` is per
+    frequency the smaller of two valid bounds (plain mode: ``mu_bounds``' and ``σ̄(D_l N D_r⁻¹)``
+    with the fitted D)."""
+    from .mu import mu_bounds, skewed_mu
+
+    dt = float(P.dt or 0)
+    om_c = check_grid(omega, int(check_factor))
+    if dt > 0:
+        om_c = om_c[om_c * dt <= np.pi]
+    cl = lft_lower(P, K, nmeas, ncon)
+    Ncheck = freqresp(cl, om_c)
+    if alpha is None:
+        bc = mu_bounds(Ncheck, bs, method=check_method, lower=True)
+        label = "mu"
+    else:
+        bc = skewed_mu(Ncheck, bs, method=check_method, lower=True)
+        Ncheck = _scale_perf_rows(Ncheck, bs, alpha)
+        label = "skewed mu"
+    up_mu, lo = np.asarray(bc.upper), np.asarray(bc.lower)
+    gap = float(np.max(np.min(np.abs(om_c[None, :] - omega[:, None]), axis=1) / np.maximum(omega, 1e-300)))
+    # the fitted scalings themselves certify σ̄(D_l N D_r⁻¹) as a second, optimiser-free upper bound
+    # per frequency; it also checks the K-step's γ independently of AB13DD
+    up_fit = _fitted_bound(Ncheck, bs, slots, used_W, om_c)
+    up = np.minimum(up_mu, up_fit) if alpha is None else up_mu
+    checks = [
+        Check("closed loop stable", bool(stability_margin(cl) > 0), float(stability_margin(cl)), 0.0,
+              "stability margin of F_l(P, K)"),
+        Check("check grid contains design grid", bool(gap <= 1e-12), gap, 1e-12,
+              f"max relative distance of a design frequency to the check grid ({om_c.size} points)"),
+        Check(f"{label} lower <= upper", bool(np.all(lo <= up * (1 + 1e-6))), float(np.max(lo / up)), 1.0,
+              "max lower/upper over the check grid"),
+        Check("K-step gamma re-checked", bool(np.max(up_fit) <= gamma * (1 + 1e-6)), float(np.max(up_fit)),
+              gamma, "max over the check grid of σ̄(D_l N D_r⁻¹) with the fitted D <= K-step γ"
+              + ("" if alpha is None else f" (performance rows divided by α = {alpha:.6g})")),
+    ]
+    lo_b, hi_b = _outside_band(omega, dt)
+    om_out = np.r_[lo_b, hi_b]
+    if om_out.size:
+        Nout = freqresp(cl, om_out)
+        mu_out = float(np.max(mu_bounds(Nout, bs, method=check_method, lower=False).upper if alpha is None
+                              else skewed_mu(Nout, bs, method=check_method, lower=False).upper))
+        checks.append(Check(f"{label} outside the design band", bool(mu_out <= np.max(up) * (1 + 1e-6)), mu_out,
+                            float(np.max(up)), f"peak {label} upper on {om_out.size} points in the decade "
+                            "beyond each end of the design grid <= the reported peak"))
+    for lbl, W in zip((sl[2] for sl in slots), used_W):
+        zp = np.r_[poles(W), poles(_siso_inverse(W))]
+        marg = (1 - np.max(np.abs(zp))) if dt > 0 else -np.max(zp.real) if zp.size else np.inf
+        checks.append(Check(f"scaling {lbl} stable, minimum phase", bool(marg > 0), float(marg), 0.0,
+                            "stability margin of the poles and zeros of d(s)"))
+    cert_mu = getattr(bc, "certificate", None)
+    if cert_mu is not None:
+        checks.append(Check(f"{label} bounds certificate", bool(cert_mu.passed),
+                            detail=f"{label} bounds on the check grid"))
+    return om_c, bc, up, lo, checks
+
+
+def _scale_perf_rows(N, bs, alpha):
+    """``S_α N``: the performance block's rows (outputs) of ``N`` (n_freq, ·, ·) divided by ``α``."""
+    cs = bs.col_slices[-1]
+    Ns = np.array(N, complex, copy=True)
+    Ns[:, cs, :] /= alpha
+    return Ns
+
+
 # ------------------------------------------------------------------------------------ musyn
 
 
@@ -526,6 +602,49 @@ def _fit_weights(mu: np.ndarray, mode) -> np.ndarray | None:
         head = np.log(np.max(mu) / np.maximum(mu, 1e-300))
         return 1.0 / (1.0 + head / 0.05)
     raise ValueError(f"unknown fit weighting {mode!r}; use 'uniform', 'mu' or a callable")
+
+
+def _setup(P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor,
+           check_factor):
+    """Validated inputs of :func:`musyn` / :func:`skewed_musyn`: ``(P, bs, dt, omega, kfun, dfun,
+    ffun, slots, om_fit)``; raises ``ValueError`` naming the bad argument."""
+    P = as_ss(P, "plant P")
+    partition(P, nmeas, ncon)
+    bs = _structure(blocks)
+    dt = float(P.dt or 0)
+    if omega is None:
+        omega = (np.logspace(-3, 3, 61) if dt == 0 else
+                 np.logspace(np.log10(np.pi / dt) - 4, np.log10(np.pi / dt), 61))
+    omega = np.asarray(omega, float).ravel()
+    if omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(np.diff(omega) <= 0) or omega[0] < 0:
+        raise ValueError("omega must be a finite, strictly increasing, non-negative grid of >= 2 points")
+    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
+        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
+    if int(check_factor) != check_factor or check_factor < 10:
+        raise ValueError(f"check_factor must be an integer >= 10, got {check_factor}")
+    if max_iter < 1:
+        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
+    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
+    if bs.n_cols != nz or bs.n_rows != nw:
+        raise ValueError(f"blocks have {bs.n_cols} outputs x {bs.n_rows} inputs but P has {nz} "
+                         f"performance/uncertainty outputs and {nw} inputs")
+    if isinstance(k_step, str):
+        if k_step == "riccati":
+            kfun = sb10ad_k_step
+        elif k_step in ("lmi", "hinfsyn-riccati"):
+            kfun = hinfsyn_k_step("lmi" if k_step == "lmi" else "riccati")
+        else:
+            raise ValueError(f"unknown k_step {k_step!r}; use 'riccati', 'lmi', 'hinfsyn-riccati' or a callable")
+    else:
+        kfun = k_step
+    dfun = mu_d_step(d_step) if isinstance(d_step, str) else d_step
+    ffun = d_fit if d_fit is not None else magfit_d_fit(max_order)
+    if int(fit_factor) != fit_factor or fit_factor < 1:
+        raise ValueError(f"fit_factor must be a positive integer, got {fit_factor}")
+    # the D-step and D-fit grid: the design grid refined fit_factor times (it contains omega), so the
+    # fitted scalings are pinned between design points too
+    om_fit = check_grid(omega, int(fit_factor)) if fit_factor > 1 else omega
+    return P, bs, dt, omega, kfun, dfun, ffun, _scalar_slots(bs), om_fit
 
 
 def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, tol: float = 1e-3,
@@ -583,44 +702,9 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
     when the first K-step fails (no stabilising controller).
     """
     t_start = time.perf_counter()
-    P = as_ss(P, "plant P")
-    partition(P, nmeas, ncon)
-    bs = _structure(blocks)
-    dt = float(P.dt or 0)
-    if omega is None:
-        omega = (np.logspace(-3, 3, 61) if dt == 0 else
-                 np.logspace(np.log10(np.pi / dt) - 4, np.log10(np.pi / dt), 61))
-    omega = np.asarray(omega, float).ravel()
-    if omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(np.diff(omega) <= 0) or omega[0] < 0:
-        raise ValueError("omega must be a finite, strictly increasing, non-negative grid of >= 2 points")
-    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
-        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
-    if int(check_factor) != check_factor or check_factor < 10:
-        raise ValueError(f"check_factor must be an integer >= 10, got {check_factor}")
-    if max_iter < 1:
-        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
-    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
-    if bs.n_cols != nz or bs.n_rows != nw:
-        raise ValueError(f"blocks have {bs.n_cols} outputs x {bs.n_rows} inputs but P has {nz} "
-                         f"performance/uncertainty outputs and {nw} inputs")
-    if isinstance(k_step, str):
-        if k_step == "riccati":
-            kfun = sb10ad_k_step
-        elif k_step in ("lmi", "hinfsyn-riccati"):
-            kfun = hinfsyn_k_step("lmi" if k_step == "lmi" else "riccati")
-        else:
-            raise ValueError(f"unknown k_step {k_step!r}; use 'riccati', 'lmi', 'hinfsyn-riccati' or a callable")
-    else:
-        kfun = k_step
-    dfun = mu_d_step(d_step) if isinstance(d_step, str) else d_step
-    ffun = d_fit if d_fit is not None else magfit_d_fit(max_order)
+    P, bs, dt, omega, kfun, dfun, ffun, slots, om_fit = _setup(
+        P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor, check_factor)
     say = log or (lambda _m: None)
-    slots = _scalar_slots(bs)
-    if int(fit_factor) != fit_factor or fit_factor < 1:
-        raise ValueError(f"fit_factor must be a positive integer, got {fit_factor}")
-    # the D-step and D-fit grid: the design grid refined fit_factor times (it contains omega), so the
-    # fitted scalings are pinned between design points too
-    om_fit = check_grid(omega, int(fit_factor)) if fit_factor > 1 else omega
 
     history: list[DKStep] = []
     fits = None
@@ -693,47 +777,9 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
                 next_fits = tuple(ffun(om_fit, dd[:, k], dt, wts) for k in range(dd.shape[1]))
                 mu_d, it_best, K, gamma, used_W, mb_design = mu_s, len(history), sK, float(sg), tuple(sW), mb
                 stop += f"; then direct search ({nev} K-steps)"
-    # final analysis on the dense check grid, with the lower bound
-    from .mu import mu_bounds
-
-    om_c = check_grid(omega, int(check_factor))
-    if dt > 0:
-        om_c = om_c[om_c * dt <= np.pi]
-    cl = lft_lower(P, K, nmeas, ncon)
-    bc = mu_bounds(freqresp(cl, om_c), bs, method=check_method, lower=True)
-    up_mu, lo = np.asarray(bc.upper), np.asarray(bc.lower)
-    gap = float(np.max(np.min(np.abs(om_c[None, :] - omega[:, None]), axis=1) / np.maximum(omega, 1e-300)))
-    Ncheck = freqresp(cl, om_c)
-    # the fitted scalings themselves certify σ̄(D_l N D_r⁻¹) as a second, optimiser-free upper bound
-    # per frequency; it also checks the K-step's γ independently of AB13DD
-    up_fit = _fitted_bound(Ncheck, bs, slots, used_W, om_c)
-    up = np.minimum(up_mu, up_fit)
+    om_c, bc, up, lo, checks = _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma,
+                                            check_factor, check_method)
     k = int(np.argmax(up))
-    checks = [
-        Check("closed loop stable", bool(stability_margin(cl) > 0), float(stability_margin(cl)), 0.0,
-              "stability margin of F_l(P, K)"),
-        Check("check grid contains design grid", bool(gap <= 1e-12), gap, 1e-12,
-              f"max relative distance of a design frequency to the check grid ({om_c.size} points)"),
-        Check("mu lower <= upper", bool(np.all(lo <= up * (1 + 1e-6))), float(np.max(lo / up)), 1.0,
-              "max lower/upper over the check grid"),
-        Check("K-step gamma re-checked", bool(np.max(up_fit) <= gamma * (1 + 1e-6)), float(np.max(up_fit)),
-              gamma, "max over the check grid of σ̄(D_l N D_r⁻¹) with the fitted D <= K-step γ"),
-    ]
-    lo_b, hi_b = _outside_band(omega, dt)
-    om_out = np.r_[lo_b, hi_b]
-    if om_out.size:
-        mu_out = float(np.max(mu_bounds(freqresp(cl, om_out), bs, method=check_method, lower=False).upper))
-        checks.append(Check("mu outside the design band", bool(mu_out <= np.max(up) * (1 + 1e-6)), mu_out,
-                            float(np.max(up)), f"peak μ upper on {om_out.size} points in the decade "
-                            "beyond each end of the design grid <= the reported peak"))
-    for lbl, W in zip((sl[2] for sl in slots), used_W):
-        zp = np.r_[poles(W), poles(_siso_inverse(W))]
-        marg = (1 - np.max(np.abs(zp))) if dt > 0 else -np.max(zp.real) if zp.size else np.inf
-        checks.append(Check(f"scaling {lbl} stable, minimum phase", bool(marg > 0), float(marg), 0.0,
-                            "stability margin of the poles and zeros of d(s)"))
-    cert_mu = getattr(bc, "certificate", None)
-    if cert_mu is not None:
-        checks.append(Check("mu bounds certificate", bool(cert_mu.passed), detail="mu_bounds on the check grid"))
     say(f"dk done: best iteration {it_best}, mu {np.max(up):.5f} (check grid, {om_c.size} pts), "
         f"lower {np.max(lo):.5f}; {stop}")
     return MusynResult(
@@ -742,4 +788,220 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
         scalings=used_W, scaling_labels=tuple(s[2] for s in slots), next_scalings=next_fits,
         stop_reason=stop, certificate=Certificate(tuple(checks)),
         seconds=time.perf_counter() - t_start, design_bounds=mb_design, omega_fit=om_fit,
+    )
+
+
+# ------------------------------------------------------------------------------ skewed μ-synthesis
+
+
+def _perf_structure(blocks):
+    """The structure with its **last** block marked as the performance block (skewed μ)."""
+    from dataclasses import replace
+
+    from .mu import BlockStructure
+
+    bs = _structure(blocks)
+    pidx = bs.performance_index
+    if pidx is not None and pidx != len(bs) - 1:
+        raise ValueError(f"skewed μ-synthesis needs the performance block last; block {pidx + 1} of "
+                         f"{len(bs)} is marked")
+    if len(bs) < 2:
+        raise ValueError("skewed μ-synthesis needs at least one uncertainty block before the performance block")
+    return BlockStructure(bs.blocks[:-1] + (replace(bs.blocks[-1], performance=True),))
+
+
+def _divide_outputs(P, rows: slice, alpha: float) -> control.StateSpace:
+    A, B, C, D = (np.array(M, float, copy=True) for M in ss_data(P))
+    C[rows] /= alpha
+    D[rows] /= alpha
+    return control.ss(A, B, C, D, P.dt)
+
+
+def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, say, max_evals: int = 16):
+    """Skewed K-step: the smallest ``α`` for which some ``K`` reaches ``‖S_α F_l(P_s, K)‖∞ ≤ 1``.
+
+    ``γ(α) = min_K ‖S_α F_l(P_s, K)‖∞`` (by ``kfun``) is non-increasing in ``α`` (dividing more of the
+    outputs can only lower the optimum), with ``γ ≈ c/α`` where the performance channel dominates
+    and ``γ → γ_u`` (the robust-stability level) as ``α → ∞``.  The root of ``log γ(log α) = 0`` is
+    bracketed by steps ``α ← α γ (1 ± 0.02)`` (exact when ``γ ∝ 1/α``), then refined by secant steps
+    in ``(log α, log γ)`` inside the bracket (a bisection whenever a step shrinks it by less than
+    half) to ``α_hi/α_lo − 1 ≤ rtol``, at most ``max_evals`` γ-iterations.  Returns
+    ``(K, α, γ, evaluations)`` with ``γ(α) ≤ 1`` verified by ``kfun``.  Raises ``RuntimeError`` when
+    no ``α`` up to ``10⁶ α₀`` is feasible (``γ_u ≥ 1``: robust stability is not reached with these
+    scalings)."""
+    rows = bs.col_slices[-1]
+    evals = 0
+
+    def gam(a):
+        nonlocal evals
+        evals += 1
+        K, g = kfun(_divide_outputs(Ps, rows, a), nmeas, ncon)
+        return K, float(g)
+
+    a = float(alpha0)
+    K, g = gam(a)
+    lo = hi = None          # lo = (α, γ > 1); hi = (α, γ ≤ 1, K)
+    width = np.inf          # log-width of the bracket before the last step
+    while True:
+        if g <= 1.0:
+            hi = (a, g, K)
+        else:
+            lo = (a, g)
+        if lo is not None and hi is not None:
+            w = np.log(hi[0] / lo[0])
+            if hi[0] / lo[0] - 1.0 <= rtol or evals >= max_evals:
+                break
+            x1, f1 = np.log(lo[0]), np.log(lo[1])
+            x2, f2 = np.log(hi[0]), np.log(max(hi[1], 1e-300))
+            # secant, kept inside the bracket; a bisection when the last step shrank it too little
+            t = float(np.clip(f1 / (f1 - f2), 0.1, 0.9)) if w <= 0.5 * width else 0.5
+            width = w
+            a = float(np.exp(x1 + t * (x2 - x1)))
+        elif evals >= max_evals:
+            break
+        elif hi is None:
+            if evals >= 8:      # still infeasible: is any α feasible at all?
+                if lo[0] >= 1e6 * float(alpha0):
+                    raise RuntimeError("skewed K-step: γ(α) > 1 for every α up to 1e6·α₀; robust stability "
+                                       "of the uncertainty blocks is not reached with these scalings")
+                a = 1e6 * float(alpha0)
+            else:
+                a = a * g * 1.02
+        else:
+            a = a * max(g, 1e-3) * 0.98
+        K, g = gam(a)
+    if hi is None:
+        raise RuntimeError(f"skewed K-step: no feasible α found in {evals} K-steps (last γ = {g:.4g} at α = {a:.4g})")
+    return hi[2], hi[0], hi[1], evals
+
+
+def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float | None = None,
+                 max_iter: int = 6, tol: float = 1e-3, alpha_tol: float = 1e-3,
+                 k_step: str | Callable = "riccati", d_step: str | Callable = "fast",
+                 d_fit: Callable | None = None, max_order: int = 4, fit_factor: int = 4,
+                 check_factor: int = 10, check_method: str = "fast", stop_on_increase: bool = True,
+                 log: Callable[[str], None] | None = _default_log) -> MusynResult:
+    """Skewed-μ synthesis by D-K iteration (Oomen et al. 2014, eqs. (31)–(32)): minimise the
+    worst-case performance ``sup_{‖Δ_u‖∞ ≤ 1} ‖F_u(F_l(P, K), Δ_u)‖∞`` with the uncertainty size
+    **fixed** at 1, instead of scaling uncertainty and performance together as plain μ does.
+
+    The last block of ``blocks`` is the performance block, the others the uncertainty (``P`` laid out
+    as for :func:`musyn`).  ``S_α`` divides the performance outputs by ``α``.  Iteration ``k``:
+
+    * **K-step** (:func:`_alpha_k_step`, from ``k = 2``): with the scalings ``D_{k−1}`` of the
+      uncertainty blocks (the performance block's ``d`` is 1), the smallest ``α_k`` and a ``K_k`` with
+      ``‖D S_{α_k} F_l(P, K_k) D⁻¹‖∞ ≤ 1`` — a γ-iteration at each trial α, by ``k_step``.  By the
+      main-loop theorem this *proves* ``J_WC(K_k) ≤ α_k`` at every frequency (AB13DD's norm is over
+      the continuum, not a grid).
+    * **D-step**: ``mu_bounds`` of ``S_{α_k} N_k(jω)`` on the fit grid (its peak is ≤ 1) and the
+      D-fits of its scalings (:func:`musyn`'s rules), which the next K-step uses at a lower α.
+
+    * The first K-step has no scalings (with ``D = I`` the performance inputs reach the uncertainty
+      outputs at full weight, so no α may be feasible): it is a plain γ-iteration on ``S_{α0} P``
+      and ``α_1`` is its closed loop's skewed μ on the fit grid.
+
+    Stops when ``α`` changes by less than ``tol`` (relative), increases (the best ``K`` is kept), or
+    after ``max_iter`` (≥ 2) K-steps.  ``alpha0``: the first step's performance scaling (default 1;
+    a value near the expected ``J_WC`` balances the channels).  The final controller's skewed μ is re-evaluated on the ≥ 10× denser check
+    grid with its lower bound (:func:`synthesis.mu.skewed_mu`), so ``lower ≤ J_WC ≤ mu ≤ alpha``.
+
+    Returns :class:`MusynResult` with ``alpha`` set and ``mu``/``mu_lower`` the skewed-μ bounds;
+    ``history[k].gamma`` is the K-step's ``‖D S_α F_l D⁻¹‖∞ ≤ 1``, ``history[k].mu`` the D-step's peak of
+    ``μ(S_α N)``, ``history[k].alpha`` the level.  Raises ``ValueError`` for bad arguments (as
+    :func:`musyn`, and a performance block that is not last), ``RuntimeError`` when the first
+    K-step finds no robustly stabilising controller.
+    """
+    t_start = time.perf_counter()
+    P, bs, dt, omega, kfun, dfun, ffun, slots, om_fit = _setup(
+        P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor, check_factor)
+    bs = _perf_structure(bs)
+    if not (alpha_tol > 0 and tol > 0):
+        raise ValueError(f"tol and alpha_tol must be positive, got {tol}, {alpha_tol}")
+    from .mu import skewed_mu
+
+    say = log or (lambda _m: None)
+    if max_iter < 2:
+        raise ValueError(f"skewed_musyn needs max_iter >= 2 (the first K-step has no scalings), got {max_iter}")
+    alpha = 1.0 if alpha0 is None else float(alpha0)
+    if not (np.isfinite(alpha) and alpha > 0):
+        raise ValueError(f"alpha0 must be a positive number, got {alpha0}")
+    history: list[DKStep] = []
+    fits = None
+    best = None  # (alpha, iteration, K, gamma, used fits, D-step bounds, next fits)
+    stop = "max_iter"
+    for it in range(1, max_iter + 1):
+        t0 = time.perf_counter()
+        Ps = scaled_plant(P, bs, nmeas, ncon, fits)
+        if it == 1:
+            # no scalings yet: D = I couples the performance inputs into the uncertainty outputs at
+            # full weight (‖D S_α F D⁻¹‖ ≥ ‖F_{u,p}‖ for every α), so the first step is a plain K-step
+            # on S_{α0} P and its level is the skewed μ of the closed loop on the fit grid
+            try:
+                K, gamma = kfun(_divide_outputs(Ps, bs.col_slices[-1], alpha), nmeas, ncon)
+            except Exception as exc:
+                raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
+            cl = lft_lower(P, K, nmeas, ncon)
+            if stability_margin(cl) <= 0:
+                raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
+            Nf = freqresp(cl, om_fit)
+            alpha = float(np.max(skewed_mu(Nf, bs, method="fast", lower=False).upper))
+            if not np.isfinite(alpha):
+                raise RuntimeError(f"the first K-step's controller (on S_α P, α = {alpha0}) is not robustly "
+                                   "stable on the grid; start from another alpha0")
+            nev = 1
+        else:
+            try:
+                K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol, say)
+            except Exception as exc:
+                stop = f"K-step failed at iteration {it}: {exc}"
+                say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
+                break
+            cl = lft_lower(P, K, nmeas, ncon)
+            if stability_margin(cl) <= 0:
+                stop = f"closed loop unstable at iteration {it}"
+                break
+            Nf = freqresp(cl, om_fit)
+        mb = dfun(_scale_perf_rows(Nf, bs, alpha), bs)
+        mu_peak = float(np.max(mb.upper))
+        orders = tuple(f.order for f in fits) if fits else ()
+        errs = tuple(f.error for f in fits) if fits else ()
+        dd = _scaling_data(mb, bs, slots)
+        new_fits = tuple(ffun(om_fit, dd[:, k], dt, None) for k in range(dd.shape[1]))
+        secs = time.perf_counter() - t0
+        history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha)))
+        say(f"skewed dk {it:2d}: alpha {alpha:.5f}  gamma {gamma:.5f}  mu(S_a N) {mu_peak:.5f}  "
+            f"orders {list(orders)}  {nev} K-steps  {secs:5.2f} s")
+        prev = history[-2].alpha if len(history) > 1 else None
+        # only K-steps with scalings certify their α over the continuum; the first is a fallback
+        if best is None or best[1] == 1 or alpha < best[0]:
+            best = (float(alpha), it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
+        if prev is not None:
+            if alpha > prev and stop_on_increase:
+                stop = f"alpha increased at iteration {it}"
+                break
+            if abs(alpha - prev) < tol * prev:
+                stop = f"converged (relative alpha change < {tol:g})"
+                break
+        fits = new_fits
+        # the next K-step starts just below the current level (its D-step bound says by how much)
+        alpha = alpha * min(1.0, max(mu_peak, 0.5))
+
+    alpha_b, it_best, K, gamma, used_fits, mb_design, next_fits = best
+    used_W = tuple(f.W for f in used_fits)
+    om_c, bc, up, lo, checks = _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma,
+                                            check_factor, check_method, alpha=alpha_b)
+    checks.append(Check("alpha certified by a scaled K-step", it_best > 1, detail=(
+        "‖D S_α F_l(P, K) D⁻¹‖∞ ≤ 1 by the γ-iteration (continuum)" if it_best > 1 else
+        "only the first, unscaled K-step succeeded: α is the fit-grid skewed μ")))
+    checks.append(Check("skewed mu <= alpha", bool(np.max(up) <= alpha_b * (1 + 1e-6)),
+                        float(np.max(up)), alpha_b, "check-grid skewed μ upper vs the K-step's level"))
+    k = int(np.argmax(up))
+    say(f"skewed dk done: best iteration {it_best}, alpha {alpha_b:.5f}, skewed mu {np.max(up):.5f} "
+        f"(check grid, {om_c.size} pts), lower {np.max(lo):.5f}; {stop}")
+    return MusynResult(
+        K=K, mu=float(np.max(up)), mu_lower=float(np.max(lo)), mu_omega=float(om_c[k]), gamma=gamma,
+        omega=omega, omega_check=om_c, bounds=bc, history=tuple(history), best_iteration=it_best,
+        scalings=used_W, scaling_labels=tuple(s[2] for s in slots), next_scalings=next_fits,
+        stop_reason=stop, certificate=Certificate(tuple(checks)),
+        seconds=time.perf_counter() - t_start, design_bounds=mb_design, omega_fit=om_fit, alpha=alpha_b,
     )

@@ -55,7 +55,8 @@ from .lti import bilinear_to_continuous, freqresp, poles, ss_data
 __all__ = ["MagFit", "magfit", "overbound_fit", "sb10yd_fit", "fit_error"]
 
 _N_GRID = 256  # positivity grid on the circle (uniform in θ)
-_FLOOR = 1e-6  # relative positivity floor of A and B on the grid
+_N_CAP = 8192  # grid of the optional upper cap (uniform in θ)
+_FLOOR = 1e-6  # relative positivity floor of A and B on the grid, times the data's range (see _LP)
 
 
 @dataclass(frozen=True)
@@ -157,12 +158,16 @@ def _poly_min(p: np.ndarray) -> tuple[float, float]:
 class _LP:
     """The feasibility LPs of one fixed-order fit (internal: holds the rows reused by every step)."""
 
-    def __init__(self, c, logd, w, n, lower):
-        self.n, self.lower, self.w = n, lower, w
+    def __init__(self, c, logd, w, n, lower, upper=None):
+        self.n, self.lower, self.w, self.upper = n, lower, w, upper
+        self.c = c
         self.V = _cheb_matrix(c, n)
         self.d2 = np.exp(2 * logd)
         self.logd = logd
         self.scale = np.ones(c.size)  # current estimate of A on the data (row scaling)
+        # the floor shrinks with the data's dynamic range: data spanning 4 decades needs |W|² = B/A to
+        # span 8, which a floor of 1e-6 of the mean forbids (order-4 fits then stall at errors ~0.6)
+        self.floor = _FLOOR * min(1.0, float(self.d2.min() / self.d2.max()))
         self.grid = np.cos(np.linspace(0, np.pi, _N_GRID))
         self.floor_pts: list[float] = []
 
@@ -180,17 +185,21 @@ class _LP:
         Rlo = np.hstack([V * (s / self.d2)[:, None], -V * (lo * s)[:, None]])
         Rhi = np.hstack([-V * (s / (self.d2 * hi))[:, None], V * s[:, None]])
         G = _cheb_matrix(np.r_[self.grid, self.floor_pts], n)
-        # A and B at least _FLOOR times their mean over the circle at every grid point: a relative
+        # A and B at least `floor` times their mean over the circle at every grid point: a relative
         # floor keeps poles and zeros off the axis (a near-axis pole makes a useless scaling)
-        Gf = G - _FLOOR * G.mean(axis=0)[None]
+        Gf = G - self.floor * G.mean(axis=0)[None]
         Z = np.zeros_like(G)
         rows = np.vstack([Rlo, Rhi])
         nv = 2 * (n + 1)
-        A_ub = np.vstack([
-            np.hstack([-rows, np.ones((2 * m, 1))]),
-            np.hstack([-np.vstack([np.hstack([Gf, Z]), np.hstack([Z, Gf])]),
-                       np.zeros((2 * G.shape[0], 1))]),
-        ])
+        blocks = [np.hstack([-rows, np.ones((2 * m, 1))]),
+                  np.hstack([-np.vstack([np.hstack([Gf, Z]), np.hstack([Z, Gf])]),
+                             np.zeros((2 * G.shape[0], 1))])]
+        if self.upper is not None:
+            # hard cap |W|² = B/A ≤ upper² on a dense circle grid and at the data: B/upper² − A ≤ 0
+            # (dense: a cap that is tight at the data's peak must not bulge between grid points)
+            Gc = np.vstack([_cheb_matrix(np.cos(np.linspace(0, np.pi, _N_CAP)), n), self.V])
+            blocks.append(np.hstack([Gc / self.upper ** 2, -Gc, np.zeros((Gc.shape[0], 1))]))
+        A_ub = np.vstack(blocks)
         b_ub = np.zeros(A_ub.shape[0])
         # normalisation: the mean of A over the circle is 1
         A_eq = np.r_[np.zeros(n + 1), G[:_N_GRID].mean(axis=0), 0.0][None]
@@ -218,7 +227,7 @@ class _LP:
         return float(np.max(np.abs(r) * self.w))
 
 
-def _fit_order(c, logd, w, n, lower, tol):
+def _fit_order(c, logd, w, n, lower, tol, upper=None):
     """Bisection on the error level for one order; returns (error, b, a)."""
     if n == 0:
         if lower:
@@ -227,7 +236,7 @@ def _fit_order(c, logd, w, n, lower, tol):
         # weighted minimax constant: minimise max w_k |g - logd_k| (a 1-D convex problem)
         g = _weighted_center(logd, w)
         return float(np.max(np.abs(g - logd) * w)), np.array([np.exp(2 * g)]), np.array([1.0])
-    lp = _LP(c, logd, w, n, lower)
+    lp = _LP(c, logd, w, n, lower, upper)
     e0, b0, a0 = _fit_order(c, logd, w, 0, lower, tol)
     for _ in range(10):  # positivity repair rounds
         # the order-0 fit is always feasible at its own error: the initial upper bracket
@@ -337,7 +346,7 @@ def _certify(W, omega, mag, w, lower, claimed) -> tuple[Certificate, tuple]:
 def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: int = 6,
            lower_bound: bool = False, weights=None, order_tol: float = 0.01,
            target: float | None = None, omega0: float | None = None,
-           tol: float = 1e-7) -> MagFit:
+           tol: float = 1e-7, max_root: float | None = None, upper: float | None = None) -> MagFit:
     """Stable, minimum-phase log-Chebyshev fit of magnitude data (see the module docstring).
 
     ``omega``: strictly increasing frequencies (rad/s), shape (m,); ``mag``: magnitudes ``> 0``
@@ -347,7 +356,15 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     natural-log units).  ``lower_bound``: one-sided fit ``|W| ≥ mag`` as tight as possible.
     ``weights``: positive per-point weights ``w_k`` of the error ``w_k |log|W| − log d|``
     (normalised to max 1).  ``omega0``: centre of the bilinear frequency map (default: geometric
-    centre of the data).  ``tol``: relative bisection tolerance on the error.
+    centre of the data).  ``tol``: relative bisection tolerance on the error.  ``max_root``
+    (continuous only, rad/s): poles and zeros of modulus beyond it are moved onto that circle (same
+    angle) — the fit does not see beyond the data, and a root at 100× the last frequency or more only
+    makes ``W``, ``W⁻¹`` stiff (a D-scale's inverse then puts a pole at 7e4 rad/s into a K-step);
+    its factor changes ``|W|`` on the data by ``≲ (ω_max/max_root)²``.  The reported error is the
+    final ``W``'s.  ``upper``: a hard cap ``|W| ≤ upper`` imposed at the data and on a uniform
+    grid of the whole frequency axis (8192 points in the mapped angle), e.g. to keep an overbound
+    below the static bound ``sup γ``; between grid points ``|W|`` may exceed it by rounding-level
+    amounts (re-check with an H∞ norm).  With ``lower_bound`` it must exceed ``max(mag)``.
 
     Returns :class:`MagFit`.  Raises ``ValueError`` on non-positive, NaN or infinite magnitudes,
     NaN / negative / unsorted ``omega``, frequencies beyond Nyquist, or a bad order; raises
@@ -359,12 +376,18 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
         raise ValueError(f"order must be a non-negative integer, got {order}")
     if order is None and (int(max_order) != max_order or max_order < 0):
         raise ValueError(f"max_order must be a non-negative integer, got {max_order}")
+    if upper is not None:
+        upper = float(upper)
+        if not (np.isfinite(upper) and upper > 0):
+            raise ValueError(f"upper must be a positive number, got {upper}")
+        if upper <= float(mag.max()) * (1 if not lower_bound else 1 + 1e-9):
+            raise ValueError(f"upper = {upper:.6g} must exceed the largest magnitude {mag.max():.6g}")
     theta, om0 = _theta(omega, float(dt), omega0)
     c, logd = np.cos(theta), np.log(mag)
     orders = [int(order)] if order is not None else list(range(int(max_order) + 1))
     fits = []
     for n in orders:
-        fits.append((n,) + _fit_order(c, logd, w, n, lower_bound, tol))
+        fits.append((n,) + _fit_order(c, logd, w, n, lower_bound, tol, upper))
         if order is None and target is not None and fits[-1][1] <= target:
             break
     errs = tuple(f[1] for f in fits)
@@ -378,12 +401,35 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
         pick = 0
     n, e_lp, b, a = fits[pick]
     W = _build_W(b, a, float(dt), om0)
+    if max_root is not None and dt == 0:
+        W = _clip_roots(W, float(max_root))
     W = _recentre(W, omega, mag, w, lower_bound)
     cert, (e, ew, ratio) = _certify(W, omega, mag, w, lower_bound, e_lp)
     return MagFit(W=W, order=n, error=e, weighted_error=ew, max_ratio=float(ratio.max()),
                   min_ratio=float(ratio.min()), mean_ratio=float(ratio.mean()),
                   errors_by_order=errs, lower_bound=lower_bound, method="logcheb",
                   certificate=cert, seconds=time.perf_counter() - t0)
+
+
+def _clip_roots(W, r_max: float) -> control.StateSpace:
+    """``W`` with every pole and zero of modulus ``> r_max`` moved to modulus ``r_max`` (same angle);
+    the gain is fixed afterwards by :func:`_recentre`.  Stability and minimum phase are preserved."""
+    if not r_max > 0:
+        raise ValueError(f"max_root must be positive, got {r_max}")
+    A, B, C, D = ss_data(W)
+    if A.shape[0] == 0:
+        return W
+    p = np.linalg.eigvals(A)
+    z = np.linalg.eigvals(A - B @ C / D[0, 0])
+    if np.all(np.abs(p) <= r_max) and np.all(np.abs(z) <= r_max):
+        return W
+
+    def clip(r):
+        m = np.abs(r)
+        return np.where(m > r_max, r * (r_max / np.maximum(m, 1e-300)), r)
+
+    tf = control.tf(np.real(np.poly(clip(z))), np.real(np.poly(clip(p))))
+    return control.ss(tf)
 
 
 def _recentre(W, omega, mag, w, lower):

@@ -10,6 +10,7 @@ from cases.wafer_stage.plant import (DT, Mode, StageParameters, continuous_stage
 from cases.wafer_stage.simulate import cumulative_power_spectrum, standstill
 from cases.wafer_stage.weights import align, criterion, criterion_grid, loop_shaping_weights, shaped_plant
 from synthesis.lti import freqresp, is_stable, poles
+from synthesis.norms import hinfnorm
 
 W_GRID = 2 * np.pi * np.logspace(0, np.log10(1249), 600)
 
@@ -178,8 +179,11 @@ def test_pipeline_model_and_sets(pipeline_sets):
     ce = r.controllers["C_exp"]
     Jn_grid = ce.rs_dyn.J_nominal
     assert Jn_grid <= ce.J_nom * (1 + 1e-6)
-    wg_inf = float(np.max(np.abs(freqresp(ob.W, r.omega_wc)[:, 0, 0])))
+    wg_inf = float(hinfnorm(ob.W)[0])
+    # W_γ is capped at sup γ (1 + 1e-6): P_dyn ⊆ P_sta to that factor, so the J_WC's are ordered
+    assert wg_inf <= r.gamma * (1 + 1e-6) * (1 + 1e-9)
     assert Jn_grid <= ce.J_dyn * (1 + 1e-9)
+    assert ce.J_dyn <= ce.J_sta * (wg_inf / r.gamma) + 1e-9
     assert ce.J_dyn <= ce.J_nom + wg_inf + 1e-6
     assert ce.J_sta <= ce.J_nom + r.gamma + 1e-6
     assert ce.rs_sta.robustly_stable and ce.rs_dyn.robustly_stable
@@ -207,12 +211,14 @@ def test_generalised_plants_match_four_block():
 # ---------------------------------------------------------------- pipeline, Step 5, reduced grid
 
 def test_pipeline_robust_controller_certificate():
-    """C_RP on a reduced grid (one D-K iteration, one α-step): robustly stable for every member of
+    """C_RP on a reduced grid (two skewed D-K iterations): robustly stable for every member of
     P_dyn — μ of the robust-stability channel below 1 on the J_WC grid, by the skewed-μ certificate
-    computed independently of the D-K iteration — and stable on the true stage."""
+    computed on the full-order set independently of the D-K iteration (which ran on a reduced plant)
+    — its J_WC below the level the D-K K-step certified (up to the reduction error), and stable on
+    the true stage."""
     from cases.wafer_stage.pipeline import Settings, run_pipeline
 
-    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=40, dk_iter=1, outer=1, dk_grid=30, seconds=0.2)
+    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=40, dk_iter=2, dk_grid=30, seconds=0.2)
     r = run_pipeline(s, seed=1, log=lambda m: None, synthesis=True)
     assert r.failure is None, r.failure
     rp = r.controllers["C_RP"]
@@ -221,4 +227,10 @@ def test_pipeline_robust_controller_certificate():
     assert np.max(wc.rs_upper) < 1.0
     assert wc.certificate.passed
     assert np.isfinite(rp.J_dyn) and rp.J_dyn >= rp.J_nom * (1 - 1e-9)
+    dk = r.dk
+    assert dk.certificate.passed, dk.certificate
+    assert dk.best_iteration == 2 and dk.alpha < dk.history[0].alpha
+    assert r.reduction.order < r.reduction.original_order
+    # the D-K ran on a reduced plant; on the full set J_WC stays within 1 % of the certified level
+    assert rp.J_dyn <= dk.alpha * 1.01
     assert closed_loop_stable(wafer_stage() * 1e6, rp.C_um)

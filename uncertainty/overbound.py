@@ -40,13 +40,16 @@ class Overbound:
 
 
 def overbound(omega, gamma, order: int | None = 2, *, dt: float = 0.0, max_order: int = 4,
-              floor: float | None = None, **fit_kwargs) -> Overbound:
+              floor: float | None = None, cap: float | None = None, **fit_kwargs) -> Overbound:
     """Stable, minimum-phase ``W_γ`` of low order with ``|W_γ(jω_i)| ≥ γ(ω_i)`` as tight as possible.
 
     ``omega`` (m,) rad/s, strictly increasing (sort and merge grids first, e.g. ``ValidationBound.omega``);
     ``gamma`` (m,) ≥ 0; ``order``: McMillan degree, or ``None`` to let the fit pick the lowest good
     order up to ``max_order``; ``dt``: sample time of the data (0 = continuous).  ``floor``: zero
     bounds are raised to ``floor`` (default ``1e-9 · max γ``) because a log fit needs ``γ > 0``.
+    ``cap``: also require ``‖W_γ‖∞ ≤ cap`` (``> sup γ``; e.g. ``sup γ (1 + 1e-4)`` so that
+    ``P_dyn ⊆ P_sta`` up to that factor, which the paper's ordering of the two sets assumes); the
+    fit imposes it on a grid and the certificate re-checks it by an H∞ norm (AB13DD) to 1e-6.
     Other keywords go to :func:`synthesis.magfit.overbound_fit`.
 
     Returns :class:`Overbound`.  Raises ``ValueError`` on NaN/inf or negative γ, mismatched
@@ -64,7 +67,9 @@ def overbound(omega, gamma, order: int | None = 2, *, dt: float = 0.0, max_order
     if gmax <= 0:
         raise ValueError("gamma is zero everywhere: the static bound 0 needs no dynamic overbound")
     g = np.maximum(gamma, 1e-9 * gmax if floor is None else float(floor))
-    fit = overbound_fit(omega, g, order, dt=dt, max_order=max_order, **fit_kwargs)
+    if cap is not None and not cap > gmax:
+        raise ValueError(f"cap = {cap} must exceed sup γ = {gmax:.6g}")
+    fit = overbound_fit(omega, g, order, dt=dt, max_order=max_order, upper=cap, **fit_kwargs)
     W = fit.W
     # independent re-check of the claims (the fit's certificate is not trusted blindly)
     mag = np.abs(freqresp(W, omega)[:, 0, 0])
@@ -77,6 +82,12 @@ def overbound(omega, gamma, order: int | None = 2, *, dt: float = 0.0, max_order
         Check("W_γ minimum phase (invertible feedthrough, stable zeros)", minphase),
         Check("magfit certificate", fit.certificate.passed),
     )
+    if cap is not None:
+        from synthesis.norms import hinfnorm
+
+        peak = float(hinfnorm(W)[0])
+        checks += (Check("‖W_γ‖∞ ≤ cap", bool(peak <= cap * (1 + 1e-6)), peak, float(cap),
+                         "AB13DD peak of |W_γ| over the whole axis"),)
     return Overbound(W=W, order=fit.order, static=gmax, max_ratio=float(ratio.max()),
                      mean_ratio=float(ratio.mean()), static_max_ratio=float((gmax / g).max()),
                      static_mean_ratio=float((gmax / g).mean()), fit=fit, certificate=Certificate(checks))

@@ -12,11 +12,11 @@
    (``|W_γ| ≥ γ``, :func:`uncertainty.overbound.overbound`, eq. (30)); ``J_WC`` by
    :func:`uncertainty.performance.worst_case_performance` (skewed μ, eq. (13)).
 5. Synthesis: ``C_NP`` by :func:`synthesis.hinf.hinfsyn` on the four-block problem of the shaped model
-   ``W2 P̂ W1`` (``W T(P, C) V = T(W2 P W1, W1⁻¹ C W2⁻¹)``), ``C_RP`` by D-K iteration
-   (:func:`synthesis.dk.musyn`) on ``P_dyn`` with the performance channel scaled by ``1/α``
-   (skewed μ, eq. (31)–(32)): ``μ(diag(I, I/α) M) < 1`` proves ``J_WC < α``; α is lowered from
-   ``2 J(P̂, C_NP)`` (the nominal optimum bounds every ``J_WC`` from below) in a few outer steps,
-   each asking for 0.9 times the best certified level so far.
+   ``W2 P̂ W1`` (``W T(P, C) V = T(W2 P W1, W1⁻¹ C W2⁻¹)``), ``C_RP`` by skewed-μ D-K iteration
+   (:func:`synthesis.dk.skewed_musyn`, eqs. (31)–(32)) on ``P_dyn``: each K-step finds the smallest
+   α with ``‖D diag(I, I/α) F_l D⁻¹‖∞ ≤ 1``, which proves ``J_WC(P_dyn, C) ≤ α`` with ``‖Δ_u‖ ≤ 1``
+   fixed; the generalised plant is first reduced by balanced truncation
+   (:func:`synthesis.reduction.balanced_truncation`) and ``C_RP`` is then evaluated on the full set.
 
 Units: the design works with positions in µm (``U = 1e6`` per metre) so that plant, controllers and
 weights are all O(1) — the Riccati equation of the co-inner factorisation in
@@ -38,9 +38,10 @@ from identification.coprime_id import coprime_factor_id
 from identification.experiment import simulate_closed_loop
 from identification.frf import frf_closed_loop
 from identification.multisine import multisine
-from synthesis.dk import musyn
+from synthesis.dk import skewed_musyn
 from synthesis.hinf import hinfsyn
 from synthesis.lti import as_ss, balance, four_block, freqresp, is_stable
+from synthesis.reduction import balanced_truncation
 from uncertainty.overbound import overbound
 from uncertainty.performance import worst_case_performance
 from uncertainty.sets import rcr_set
@@ -59,16 +60,15 @@ U = 1e6   # µm per metre: the design's position unit
 @dataclass(frozen=True)
 class Settings:
     """Grid and effort: ``period`` samples per multisine period, ``n_lines`` (log-spaced, 1 Hz up
-    to ``f_max``), ``n_periods``; ``omega_wc`` points of the J_WC / μ grid; D-K ``dk_iter`` per
-    outer step and ``outer`` α-steps; ``seconds`` of standstill simulation."""
+    to ``f_max``), ``n_periods``; ``n_wc`` points of the J_WC / μ grid; ``dk_iter`` skewed D-K
+    iterations on ``dk_grid`` frequencies; ``seconds`` of standstill simulation."""
 
     period: int = 1250
     n_lines: int = 150
     f_max: float = 500.0
     n_periods: int = 6
     n_wc: int = 200
-    dk_iter: int = 2
-    outer: int = 2
+    dk_iter: int = 6
     dk_grid: int = 60
     seconds: float = 4.0
 
@@ -78,7 +78,7 @@ def quick_settings() -> Settings:
 
 
 def full_settings() -> Settings:
-    return Settings(period=2500, n_lines=300, n_periods=8, n_wc=600, dk_iter=6, outer=4, dk_grid=100,
+    return Settings(period=2500, n_lines=300, n_periods=8, n_wc=600, dk_iter=10, dk_grid=100,
                     seconds=20.0)
 
 
@@ -156,27 +156,24 @@ def robust_plant(Hs, nr: int, nc: int, alpha: float = 1.0) -> control.StateSpace
     return control.ss(A, Bg, Cg, Dg, Hs.dt)
 
 
-def choose_overbound(omega, gamma, orders=(1, 2, 3, 4)):
-    """The overbound ``W_γ`` (:func:`uncertainty.overbound.overbound`) of the order with the smallest
-    mean ratio ``|W_γ|/γ`` among those with ``‖W_γ‖∞ ≤ sup γ`` (then ``P_dyn ⊆ P_sta``, as the paper
-    assumes); if no order achieves that, the one with the smallest ``‖W_γ‖∞``.  Orders whose fit
-    fails are skipped; raises ``ValueError`` if all fail."""
-    from synthesis.norms import hinfnorm
+def choose_overbound(omega, gamma, orders=(1, 2, 3, 4), cap_factor: float = 1e-6):
+    """The overbound ``W_γ`` (:func:`uncertainty.overbound.overbound`) capped at
+    ``‖W_γ‖∞ ≤ sup γ (1 + cap_factor)`` — so ``P_dyn ⊆ P_sta`` up to that factor, as the paper's
+    ordering ``J_WC(P_dyn) ≤ J_WC(P_sta)`` assumes — of the order with the smallest mean ratio
+    ``|W_γ|/γ`` among the certified fits.  Orders whose fit fails are skipped; raises
+    ``ValueError`` if all fail."""
+    cap = float(np.max(gamma)) * (1 + cap_factor)
     fits = []
     for n in orders:
         try:
-            ob = overbound(omega, gamma, n, dt=DT)
+            ob = overbound(omega, gamma, n, dt=DT, cap=cap)
         except (ValueError, RuntimeError):
             continue
         if ob.certificate.passed:
-            fits.append((ob, float(hinfnorm(ob.W)[0])))
+            fits.append(ob)
     if not fits:
-        raise ValueError(f"no certified overbound of order {orders}")
-    sup = float(np.max(gamma))
-    inside = [f for f in fits if f[1] <= sup * (1 + 1e-6)]
-    if inside:
-        return min(inside, key=lambda f: f[0].mean_ratio)[0]
-    return min(fits, key=lambda f: f[1])[0]
+        raise ValueError(f"no certified overbound of order {orders} below sup γ (1 + {cap_factor:g})")
+    return min(fits, key=lambda f: f.mean_ratio)
 
 
 def controller_in_metres(C_um) -> control.StateSpace:
@@ -235,7 +232,8 @@ class PipelineResult:
     controllers: dict = field(default_factory=dict)
     wc: dict = field(default_factory=dict)
     hinf: object = None
-    dk: list = field(default_factory=list)
+    dk: object = None
+    reduction: object = None
     omega_wc: np.ndarray | None = None
 
 
@@ -328,25 +326,21 @@ def run_pipeline(s: Settings, seed: int = 0, log=print, *, synthesis: bool = Tru
         def c_rp():
             nr, nc = res.P_dyn.blocks.n_rows, res.P_dyn.blocks.n_cols
             Hs = _shaped(res.P_dyn.normalized_H(), w, nr, nc)
-            # α only scales the performance channel: start at twice the nominal optimum J(P̂, C_NP)
-            # (a lower bound on every J_WC) when C_NP exists, else at J_WC(P_dyn, C_exp)
+            # the block-by-block interconnection carries ~80 states of which ~40 matter: balanced
+            # truncation (slow modes below ~4 Hz kept exactly) makes each K-step ~8× cheaper; C_RP is
+            # evaluated on the full-order set below, so the reduction cannot flatter it
+            red = balanced_truncation(Hs, 1e-6, margin=1e-2)
+            res.reduction = red
+            log(f"D-K plant: {red.original_order} → {red.order} states, relative error {red.relative_error:.2g}")
+            # α0: the performance scaling of the first (unscaled) K-step, near the expected J_WC
             np_ev = res.controllers.get("C_NP")
-            alpha = 2.0 * np_ev.J_nom if np_ev is not None else res.controllers["C_exp"].J_dyn
-            best = None
+            alpha0 = 2.0 * np_ev.J_nom if np_ev is not None else res.controllers["C_exp"].J_dyn
             om_dk = 2 * np.pi * np.geomspace(0.3, FS / 2 * 0.99, s.dk_grid)   # covers the J_WC grid
-            for k in range(s.outer):
-                G = robust_plant(Hs, nr, nc, alpha)
-                r = musyn(G, [[nr, nc], [4, 4]], 2, 2, omega=om_dk, max_iter=s.dk_iter, log=log)
-                res.dk.append((alpha, r))
-                K = balance(w.W1 * r.K * w.W2)[0]
-                ev = _evaluate(f"C_RP (α = {alpha:.3g})", K, "J_WC(P_dyn, C)", P_hat, w, res.P_sta, res.P_dyn,
-                               omega, rng, log)
-                if best is None or ev.J_dyn < best.J_dyn:
-                    best = ev
-                if not np.isfinite(ev.J_dyn):
-                    break
-                alpha = 0.9 * min(alpha, ev.J_dyn)    # ask for more than the last certified level
-            return ControllerEval(**{**best.__dict__, "name": "C_RP"})
+            r = skewed_musyn(robust_plant(red.sys, nr, nc), [[nr, nc], [4, 4]], 2, 2, omega=om_dk,
+                             alpha0=alpha0, max_iter=s.dk_iter, log=log)
+            res.dk = r
+            K = balance(w.W1 * r.K * w.W2)[0]
+            return _evaluate("C_RP", K, "J_WC(P_dyn, C)", P_hat, w, res.P_sta, res.P_dyn, omega, rng, log)
         res.controllers["C_RP"] = step("5b C_RP (skewed-μ D-K)", c_rp)
     except _Stop:
         pass
