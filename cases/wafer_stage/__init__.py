@@ -100,8 +100,8 @@ def run(ctx: CaseContext) -> Section:
                    f"{_holds(c1)}, second {_holds(c2)}, third {_holds(c3)}"
                    + ("" if c3 or not c3t else " exactly but holds within 0.1 % (the skewed-μ upper bound's "
                       "accuracy on the grid)") +
-                   (f" (up to ‖W_γ‖∞/sup γ = 1 + {wg_ratio - 1:.1e}: W_γ is fitted under that cap, so P_dyn ⊆ "
-                    f"P_sta to that factor; J_WC(P_dyn) − J_WC(P_sta) = {ce.J_dyn - ce.J_sta:.1e})") + "."]
+                   (f"; the second is tested up to ‖W_γ‖∞/sup γ = 1 + {wg_ratio - 1:.1e} (W_γ is fitted under that cap, so "
+                    f"P_dyn ⊆ P_sta to that factor; J_WC(P_dyn) − J_WC(P_sta) = {ce.J_dyn - ce.J_sta:.1e})") + "."]
         if "C_NP" in ev:
             e = ev["C_NP"]
             rs_np = np.isfinite(e.J_dyn)

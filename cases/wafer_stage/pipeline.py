@@ -95,8 +95,11 @@ class ExperimentData:
 
 
 def _amplitudes(f):
-    # more force where the disturbances (1/f², low f) and the noise (small response, high f) are
-    return 0.2 * np.sqrt(1 + (4.0 / f) ** 2) * (1 + f / 200.0)
+    # more force where the disturbances (1/f², low f) and the noise (small response, high f) are:
+    # 2 N per line at 1 Hz, 0.2 N near 10 Hz, rising again towards the resonances.  With a corner at
+    # 4 Hz instead of 10 Hz the 1/f² force disturbance set γ (0.60, peak at 4 Hz); with this one the
+    # peak moves to the resonances near 200 Hz (γ 0.45), as in the paper's Fig. 13
+    return 0.2 * np.sqrt(1 + (10.0 / f) ** 2) * (1 + f / 200.0)
 
 
 def run_experiments(P_true_um, C_um, s: Settings, rng, *, lines=None, phases="schroeder",
