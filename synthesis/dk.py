@@ -575,14 +575,25 @@ def _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma, check_facto
 
 
 def _scale_perf_rows(N, bs, alpha):
-    """``S_α N``: the performance block's rows (outputs) of ``N`` (n_freq, ·, ·) divided by ``α``."""
-    cs = bs.col_slices[-1]
-    Ns = np.array(N, complex, copy=True)
-    Ns[:, cs, :] /= alpha
-    return Ns
+    """``S_α N``: the performance block's rows (outputs) of ``N`` (n_freq, ·, ·) divided by ``α``
+    (``bs``' performance block is its last, :func:`_perf_structure`)."""
+    from .mu import _scale_perf
+
+    return _scale_perf(np.asarray(N, complex), bs, np.full(np.shape(N)[0], float(alpha)))
 
 
 # ------------------------------------------------------------------------------------ musyn
+
+
+def _stop_rule(value, prev, tol, stop_on_increase, name, it) -> str | None:
+    """Why a D-K loop stops after iteration ``it`` (the monitored ``value`` vs its previous one), or None."""
+    if prev is None:
+        return None
+    if value > prev and stop_on_increase:
+        return f"{name} increased at iteration {it}"
+    if abs(value - prev) < tol * prev:
+        return f"converged (relative {name} change < {tol:g})"
+    return None
 
 
 def _default_log(msg: str) -> None:
@@ -747,13 +758,10 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
         prev = history[-2].mu if len(history) > 1 else None
         if best is None or mu_peak < best[0]:
             best = (mu_peak, it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
-        if prev is not None:
-            if mu_peak > prev and stop_on_increase:
-                stop = f"mu increased at iteration {it}"
-                break
-            if abs(mu_peak - prev) < tol * prev:
-                stop = f"converged (relative mu change < {tol:g})"
-                break
+        why = _stop_rule(mu_peak, prev, tol, stop_on_increase, "mu", it)
+        if why:
+            stop = why
+            break
         fits = new_fits
 
     mu_d, it_best, K, gamma, used_fits, mb_design, next_fits = best
@@ -817,7 +825,7 @@ def _divide_outputs(P, rows: slice, alpha: float) -> control.StateSpace:
     return control.ss(A, B, C, D, P.dt)
 
 
-def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, say, max_evals: int = 16):
+def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, max_evals: int = 16):
     """Skewed K-step: the smallest ``α`` for which some ``K`` reaches ``‖S_α F_l(P_s, K)‖∞ ≤ 1``.
 
     ``γ(α) = min_K ‖S_α F_l(P_s, K)‖∞`` (by ``kfun``) is non-increasing in ``α`` (dividing more of the
@@ -951,7 +959,7 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
             nev = 1
         else:
             try:
-                K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol, say)
+                K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol)
             except Exception as exc:
                 stop = f"K-step failed at iteration {it}: {exc}"
                 say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
@@ -975,13 +983,10 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
         # only K-steps with scalings certify their α over the continuum; the first is a fallback
         if best is None or best[1] == 1 or alpha < best[0]:
             best = (float(alpha), it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
-        if prev is not None:
-            if alpha > prev and stop_on_increase:
-                stop = f"alpha increased at iteration {it}"
-                break
-            if abs(alpha - prev) < tol * prev:
-                stop = f"converged (relative alpha change < {tol:g})"
-                break
+        why = _stop_rule(alpha, prev, tol, stop_on_increase, "alpha", it)
+        if why:
+            stop = why
+            break
         fits = new_fits
         # the next K-step starts just below the current level (its D-step bound says by how much)
         alpha = alpha * min(1.0, max(mu_peak, 0.5))

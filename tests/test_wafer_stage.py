@@ -180,8 +180,9 @@ def test_pipeline_model_and_sets(pipeline_sets):
     Jn_grid = ce.rs_dyn.J_nominal
     assert Jn_grid <= ce.J_nom * (1 + 1e-6)
     wg_inf = float(hinfnorm(ob.W)[0])
-    # W_γ is capped at sup γ (1 + 1e-6): P_dyn ⊆ P_sta to that factor, so the J_WC's are ordered
-    assert wg_inf <= r.gamma * (1 + 1e-6) * (1 + 1e-9)
+    # W_γ is fitted under the cap sup γ (1 + 1e-6) and certified by AB13DD to 1e-6 of the cap: P_dyn ⊆
+    # P_sta to that factor, so the J_WC's are ordered up to it
+    assert wg_inf <= r.gamma * (1 + 1e-6) ** 2
     assert Jn_grid <= ce.J_dyn * (1 + 1e-9)
     assert ce.J_dyn <= ce.J_sta * (wg_inf / r.gamma) + 1e-9
     assert ce.J_dyn <= ce.J_nom + wg_inf + 1e-6
@@ -198,13 +199,13 @@ def test_generalised_plants_match_four_block():
     ref = freqresp(four_block(P, K), w)
     got = freqresp(lft_lower(four_block_plant(P), K, 2, 2), w)
     assert np.allclose(got, ref, rtol=1e-9, atol=1e-12)
-    # robust plant with a zero perturbation channel: F_u(H, Δ) = P; performance rows scaled by 1/α
+    # robust plant with a zero perturbation channel: F_u(H, Δ) = P
     A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
     H = control.ss(A, np.hstack([np.zeros((A.shape[0], 2)), B]), np.vstack([np.zeros((2, A.shape[0])), C]),
                    np.block([[np.zeros((2, 2)), np.zeros((2, 2))], [np.zeros((2, 2)), D]]), P.dt)
-    G = lft_lower(robust_plant(H, 2, 2, alpha=4.0), K, 2, 2)
+    G = lft_lower(robust_plant(H, 2, 2), K, 2, 2)
     Gf = freqresp(G, w)
-    assert np.allclose(Gf[:, 2:, 2:], ref / 4.0, rtol=1e-9, atol=1e-12)
+    assert np.allclose(Gf[:, 2:, 2:], ref, rtol=1e-9, atol=1e-12)
     assert np.allclose(Gf[:, :2, :], 0, atol=1e-12) and np.allclose(Gf[:, :, :2], 0, atol=1e-12)
 
 

@@ -136,10 +136,11 @@ def four_block_plant(Ps) -> control.StateSpace:
     return control.ss(A, Bg, Cg, Dg, Ps.dt)
 
 
-def robust_plant(Hs, nr: int, nc: int, alpha: float = 1.0) -> control.StateSpace:
+def robust_plant(Hs, nr: int, nc: int) -> control.StateSpace:
     """Generalised plant for μ-synthesis on ``P = F_u(H_s, Δ̄)`` (``H_s`` the shaped, normalised
     set: inputs ``[w_Δ (nr), u_p]``, outputs ``[z_Δ (nc), y]``): inputs ``[w_Δ, r2, r1, u]``,
-    outputs ``[z_Δ, y/α, u_tot/α, e]``; the performance outputs are divided by ``α`` (skewed μ)."""
+    outputs ``[z_Δ, y, u_tot, e]`` (the skewed-μ scaling of the performance outputs is
+    :func:`synthesis.dk.skewed_musyn`'s)."""
     A, B, C, D = (np.asarray(M, float) for M in (Hs.A, Hs.B, Hs.C, Hs.D))
     n = A.shape[0]
     nu = B.shape[1] - nr
@@ -149,11 +150,11 @@ def robust_plant(Hs, nr: int, nc: int, alpha: float = 1.0) -> control.StateSpace
     Dzw, Dzu, Dyw, Dyu = D[:nc, :nr], D[:nc, nr:], D[nc:, :nr], D[nc:, nr:]
     Z = np.zeros
     Bg = np.hstack([Bw, Z((n, ny)), Bu, Bu])
-    Cg = np.vstack([Cz, Cy / alpha, Z((nu, n)), -Cy])
+    Cg = np.vstack([Cz, Cy, Z((nu, n)), -Cy])
     Dg = np.block([
         [Dzw, Z((nc, ny)), Dzu, Dzu],
-        [Dyw / alpha, Z((ny, ny)), Dyu / alpha, Dyu / alpha],
-        [Z((nu, nr)), Z((nu, ny)), np.eye(nu) / alpha, np.eye(nu) / alpha],
+        [Dyw, Z((ny, ny)), Dyu, Dyu],
+        [Z((nu, nr)), Z((nu, ny)), np.eye(nu), np.eye(nu)],
         [-Dyw, np.eye(ny), -Dyu, -Dyu],
     ])
     return control.ss(A, Bg, Cg, Dg, Hs.dt)
