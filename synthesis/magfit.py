@@ -160,7 +160,6 @@ class _LP:
 
     def __init__(self, c, logd, w, n, lower, upper=None):
         self.n, self.lower, self.w, self.upper = n, lower, w, upper
-        self.c = c
         self.V = _cheb_matrix(c, n)
         self.d2 = np.exp(2 * logd)
         self.logd = logd

@@ -122,3 +122,35 @@ def test_bad_order():
         magfit(omega, np.ones(5), -1)
     with pytest.raises(ValueError, match="order"):
         sb10yd_fit(omega, np.ones(5), 9)
+
+
+def test_upper_cap_keeps_an_overbound_below_the_static_bound():
+    # a peaked bound: an uncapped low-order overbound bulges above its own maximum
+    om = np.logspace(-1, 2, 120)
+    g = 0.2 + 0.8 / (1 + ((om - 10.0) / 1.5) ** 2)
+    cap = g.max() * (1 + 1e-6)
+    fit = overbound_fit(om, g, 2, upper=cap)
+    assert fit.certificate.passed and fit.min_ratio >= 1.0
+    from synthesis.norms import hinfnorm
+    assert hinfnorm(fit.W)[0] <= cap * (1 + 1e-6)
+    with pytest.raises(ValueError, match="must exceed the largest magnitude"):
+        overbound_fit(om, g, 2, upper=g.max())
+    with pytest.raises(ValueError, match="upper must be a positive"):
+        magfit(om, g, 2, upper=-1.0)
+
+
+def test_max_root_moves_far_roots_onto_the_circle():
+    s = control.tf("s")
+    om = np.logspace(-2, 2, 150)
+    # a zero at 1e5 rad/s, a decade and a half beyond max_root = 100 · ω_max = 1e4
+    W0 = control.ss(5 * (s / 1e5 + 1) * (s / 3 + 1) / ((s / 0.3 + 1) * (s / 30 + 1) * (s / 5e4 + 1)))
+    mag = np.abs(freqresp(W0, om)[:, 0, 0])
+    def roots(W):
+        A, B, C, D = (np.asarray(M) for M in (W.A, W.B, W.C, W.D))
+        return np.abs(np.r_[np.linalg.eigvals(A), np.linalg.eigvals(A - B @ C / D[0, 0])])
+
+    assert roots(magfit(om, mag, 3).W).max() > 1e4          # the plain fit does put a root out there
+    fit = magfit(om, mag, 3, max_root=1e4)
+    assert np.all(roots(fit.W) <= 1e4 * (1 + 1e-9))
+    # moving it costs ≲ (ω_max / max_root)² = 1e-4 on the data
+    assert fit.error < 1e-4
