@@ -330,9 +330,10 @@ def run_pipeline(s: Settings, seed: int = 0, log=print, *, synthesis: bool = Tru
         def c_rp():
             nr, nc = res.P_dyn.blocks.n_rows, res.P_dyn.blocks.n_cols
             Hs = _shaped(res.P_dyn.normalized_H(), w, nr, nc)
-            # the block-by-block interconnection carries ~80 states of which ~40 matter: balanced
-            # truncation (slow modes below ~4 Hz kept exactly) makes each K-step ~8× cheaper; C_RP is
-            # evaluated on the full-order set below, so the reduction cannot flatter it
+            # the block-by-block interconnection carries ~80 states of which ~45 matter: balanced
+            # truncation (slow modes below ~4 Hz kept exactly) cuts a γ-iteration from 10.4 s to
+            # 1.2–2 s (measured at 37–47 states); C_RP is evaluated on the full-order set below, so
+            # the reduction cannot flatter it
             red = balanced_truncation(Hs, 1e-6, margin=1e-2)
             res.reduction = red
             log(f"D-K plant: {red.original_order} → {red.order} states, relative error {red.relative_error:.2g}")
