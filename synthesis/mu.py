@@ -1299,7 +1299,43 @@ def _lower_mixed(M, bs: BlockStructure, rng, n_dirs: int = 16, n_radii: int = 6)
 
 
 @dataclass(frozen=True)
-class MuBounds:
+class _FrequencyBounds:
+    """Upper/lower bounds per frequency with their scalings and worst-case Δ (the fields shared by
+    :class:`MuBounds` and :class:`SkewedMu`); the peaks are derived from ``upper``/``lower``."""
+
+    omega: np.ndarray | None
+    upper: np.ndarray
+    lower: np.ndarray
+    D_left: np.ndarray
+    D_right: np.ndarray
+    G: np.ndarray | None
+    Delta: np.ndarray
+    method: str
+    seconds: float
+    certificate: Certificate
+    blocks: BlockStructure
+
+    @property
+    def peak_index(self) -> int:
+        """Index of the largest upper bound on the grid."""
+        return int(np.argmax(self.upper))
+
+    @property
+    def peak_upper(self) -> float:
+        return float(self.upper[self.peak_index])
+
+    @property
+    def peak_lower(self) -> float:
+        return float(np.max(self.lower))
+
+    @property
+    def peak_omega(self) -> float | None:
+        """Frequency (rad/s) of ``peak_upper``; ``None`` without an ``omega``."""
+        return None if self.omega is None else float(self.omega[self.peak_index])
+
+
+@dataclass(frozen=True)
+class MuBounds(_FrequencyBounds):
     """μ bounds per frequency with their evidence.
 
     ``upper`` / ``lower``: (n_freq,).  ``D_left`` (n_freq, n_cols, n_cols), ``D_right`` (n_freq,
@@ -1308,27 +1344,13 @@ class MuBounds:
     :func:`upper_bound_value`), else ``None``.  ``d`` (n_freq, n_blocks): the scalar scaling of
     each full block (for a repeated block ``det(D_i)^{1/n}``), normalised so the last block's is 1.
     ``Delta`` (n_freq, n_rows, n_cols): the structured perturbation of the lower bound,
-    ``det(I − M Δ) = 0`` and ``σ̄(Δ) = 1/lower`` (zero where ``lower == 0``).  Peaks are over the
-    frequency grid (``peak_omega`` is ``None`` without an ``omega``).  ``status`` is "ok" or says
-    which frequencies the optimiser did not converge at (the bounds are valid regardless).
+    ``det(I − M Δ) = 0`` and ``σ̄(Δ) = 1/lower`` (zero where ``lower == 0``).  Peaks
+    (``peak_upper``, ``peak_lower``, ``peak_omega``, ``peak_index``) are over the frequency grid.
+    ``status`` is "ok" or says which frequencies the optimiser did not converge at (the bounds are
+    valid regardless).
     """
 
-    omega: np.ndarray | None
-    upper: np.ndarray
-    lower: np.ndarray
-    D_left: np.ndarray
-    D_right: np.ndarray
     d: np.ndarray
-    G: np.ndarray | None
-    Delta: np.ndarray
-    peak_upper: float
-    peak_lower: float
-    peak_omega: float | None
-    peak_index: int
-    method: str
-    seconds: float
-    certificate: Certificate
-    blocks: BlockStructure
     status: str = "ok"
     details: dict = field(default_factory=dict)
 
@@ -1546,11 +1568,8 @@ def mu_bounds(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
         details["slicot_vs_reevaluated"] = float(np.max(np.abs(reval - up) / np.maximum(up, 1e-300)))
     up = np.maximum(up, reval)
     cert = mu_certificate(Mf, bs, up, low, D_left, D_right, G, Delta, tol)
-    k = int(np.argmax(up))
     return MuBounds(
-        omega=om, upper=up, lower=low, D_left=D_left, D_right=D_right, d=d, G=G, Delta=Delta,
-        peak_upper=float(up[k]), peak_lower=float(np.max(low)),
-        peak_omega=None if om is None else float(om[k]), peak_index=k, method=method,
+        omega=om, upper=up, lower=low, D_left=D_left, D_right=D_right, d=d, G=G, Delta=Delta, method=method,
         seconds=time.perf_counter() - t0, certificate=cert, blocks=bs, status=status, details=details,
     )
 
@@ -1561,7 +1580,7 @@ def mu_bounds(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
 
 
 @dataclass(frozen=True)
-class SkewedMu:
+class SkewedMu(_FrequencyBounds):
     """Skewed μ per frequency: the worst-case gain of the performance channel with the other
     blocks' size fixed at 1 (Oomen et al. 2014, eq. (32)).
 
@@ -1571,22 +1590,6 @@ class SkewedMu:
     the performance rows of M by α).  ``Delta`` (n_freq, n_rows, n_cols): ``det(I − M Δ) = 0``
     with every non-performance block of norm ≤ 1 and ``lower = 1/σ̄(Δ_perf)``.
     """
-
-    omega: np.ndarray | None
-    upper: np.ndarray
-    lower: np.ndarray
-    D_left: np.ndarray
-    D_right: np.ndarray
-    G: np.ndarray | None
-    Delta: np.ndarray
-    peak_upper: float
-    peak_lower: float
-    peak_omega: float | None
-    peak_index: int
-    method: str
-    seconds: float
-    certificate: Certificate
-    blocks: BlockStructure
 
 
 def _scale_perf(M, bs, alpha):
@@ -1783,10 +1786,7 @@ def skewed_mu(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
         st = _structure_residual(Dp, bs)
         checks.append(Check("Delta structured", st <= 1e-10, st, 1e-10))
     cert = Certificate(tuple(checks))
-    k = int(np.argmax(upper))
     return SkewedMu(
-        omega=om, upper=upper, lower=lower_s, D_left=D_left, D_right=D_right, G=G, Delta=Delta,
-        peak_upper=float(upper[k]), peak_lower=float(np.max(lower_s)),
-        peak_omega=None if om is None else float(om[k]), peak_index=k, method=method,
+        omega=om, upper=upper, lower=lower_s, D_left=D_left, D_right=D_right, G=G, Delta=Delta, method=method,
         seconds=time.perf_counter() - t0, certificate=cert, blocks=bs,
     )
