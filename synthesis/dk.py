@@ -513,38 +513,41 @@ def _fitted_bound(N, bs, slots, Ws, omega) -> np.ndarray:
     return np.linalg.svd(A, compute_uv=False)[:, 0]
 
 
-def _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma, check_factor, check_method,
-                 alpha=None):
-    """μ of ``F_l(P, K)`` on the check grid (≥ 10× denser than ``omega``, containing it) with the lower
-    bound, and the checks of the result's certificate.  ``alpha``: skewed mode — the bounds are the
-    skewed μ (:func:`synthesis.mu.skewed_mu`, last block = performance) and the fitted scalings are
-    checked on ``S_α N``.  Returns ``(om_c, bounds, upper, lower, checks)``; ``upper`` is per
-    frequency the smaller of two valid bounds (plain mode: ``mu_bounds``' and ``σ̄(D_l N D_r⁻¹)``
-    with the fitted D)."""
+def _finish(P, K, bs, slots, used_W, omega, om_fit, nmeas, ncon, gamma, check_factor, check_method, *,
+            history, it_best, next_fits, stop, mb_design, t_start, say, alpha=None) -> MusynResult:
+    """The result of :func:`musyn` / :func:`skewed_musyn` for the best controller ``K``: μ of
+    ``F_l(P, K)`` on the check grid (≥ 10× denser than ``omega``, containing it) with the lower
+    bound, and the checks of the certificate.  ``alpha``: skewed mode — the bounds are the skewed μ
+    (:func:`synthesis.mu.skewed_mu`, last block = performance), the fitted scalings are checked on
+    ``S_α N`` and ``α`` must bound the check-grid skewed μ.  ``upper`` is per frequency the smaller
+    of two valid bounds in plain mode (``mu_bounds``' and ``σ̄(D_l N D_r⁻¹)`` with the fitted D)."""
     from .mu import mu_bounds, skewed_mu
 
+    def bounds(N, lower):
+        if alpha is None:
+            return mu_bounds(N, bs, method=check_method, lower=lower)
+        return skewed_mu(N, bs, method=check_method, lower=lower)
+
+    label = "mu" if alpha is None else "skewed mu"
     dt = float(P.dt or 0)
     om_c = check_grid(omega, int(check_factor))
     if dt > 0:
         om_c = om_c[om_c * dt <= np.pi]
     cl = lft_lower(P, K, nmeas, ncon)
+    margin = float(stability_margin(cl))
     Ncheck = freqresp(cl, om_c)
-    if alpha is None:
-        bc = mu_bounds(Ncheck, bs, method=check_method, lower=True)
-        label = "mu"
-    else:
-        bc = skewed_mu(Ncheck, bs, method=check_method, lower=True)
+    bc = bounds(Ncheck, True)
+    if alpha is not None:
         Ncheck = _scale_perf_rows(Ncheck, bs, alpha)
-        label = "skewed mu"
     up_mu, lo = np.asarray(bc.upper), np.asarray(bc.lower)
     gap = float(np.max(np.min(np.abs(om_c[None, :] - omega[:, None]), axis=1) / np.maximum(omega, 1e-300)))
     # the fitted scalings themselves certify σ̄(D_l N D_r⁻¹) as a second, optimiser-free upper bound
     # per frequency; it also checks the K-step's γ independently of AB13DD
     up_fit = _fitted_bound(Ncheck, bs, slots, used_W, om_c)
     up = np.minimum(up_mu, up_fit) if alpha is None else up_mu
+    peak = float(np.max(up))
     checks = [
-        Check("closed loop stable", bool(stability_margin(cl) > 0), float(stability_margin(cl)), 0.0,
-              "stability margin of F_l(P, K)"),
+        Check("closed loop stable", margin > 0, margin, 0.0, "stability margin of F_l(P, K)"),
         Check("check grid contains design grid", bool(gap <= 1e-12), gap, 1e-12,
               f"max relative distance of a design frequency to the check grid ({om_c.size} points)"),
         Check(f"{label} lower <= upper", bool(np.all(lo <= up * (1 + 1e-6))), float(np.max(lo / up)), 1.0,
@@ -556,11 +559,9 @@ def _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma, check_facto
     lo_b, hi_b = _outside_band(omega, dt)
     om_out = np.r_[lo_b, hi_b]
     if om_out.size:
-        Nout = freqresp(cl, om_out)
-        mu_out = float(np.max(mu_bounds(Nout, bs, method=check_method, lower=False).upper if alpha is None
-                              else skewed_mu(Nout, bs, method=check_method, lower=False).upper))
-        checks.append(Check(f"{label} outside the design band", bool(mu_out <= np.max(up) * (1 + 1e-6)), mu_out,
-                            float(np.max(up)), f"peak {label} upper on {om_out.size} points in the decade "
+        mu_out = float(np.max(bounds(freqresp(cl, om_out), False).upper))
+        checks.append(Check(f"{label} outside the design band", bool(mu_out <= peak * (1 + 1e-6)), mu_out,
+                            peak, f"peak {label} upper on {om_out.size} points in the decade "
                             "beyond each end of the design grid <= the reported peak"))
     for lbl, W in zip((sl[2] for sl in slots), used_W):
         zp = np.r_[poles(W), poles(_siso_inverse(W))]
@@ -571,7 +572,40 @@ def _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma, check_facto
     if cert_mu is not None:
         checks.append(Check(f"{label} bounds certificate", bool(cert_mu.passed),
                             detail=f"{label} bounds on the check grid"))
-    return om_c, bc, up, lo, checks
+    if alpha is not None:
+        checks.append(Check("alpha certified by a scaled K-step", it_best > 1, detail=(
+            "‖D S_α F_l(P, K) D⁻¹‖∞ ≤ 1 by the γ-iteration (continuum)" if it_best > 1 else
+            "only the first, unscaled K-step succeeded: α is the fit-grid skewed μ")))
+        checks.append(Check("skewed mu <= alpha", bool(peak <= alpha * (1 + 1e-6)), peak, alpha,
+                            "check-grid skewed μ upper vs the K-step's level"))
+    say(f"{'dk' if alpha is None else 'skewed dk'} done: best iteration {it_best}, "
+        + ("" if alpha is None else f"alpha {alpha:.5f}, ")
+        + f"{label} {peak:.5f} (check grid, {om_c.size} pts), lower {np.max(lo):.5f}; {stop}")
+    return MusynResult(
+        K=K, mu=peak, mu_lower=float(np.max(lo)), mu_omega=float(om_c[int(np.argmax(up))]), gamma=gamma,
+        omega=omega, omega_check=om_c, bounds=bc, history=tuple(history), best_iteration=it_best,
+        scalings=used_W, scaling_labels=tuple(sl[2] for sl in slots), next_scalings=next_fits,
+        stop_reason=stop, certificate=Certificate(tuple(checks)),
+        seconds=time.perf_counter() - t_start, design_bounds=mb_design, omega_fit=om_fit, alpha=alpha,
+    )
+
+
+def _fit_scalings(mb, bs, slots, ffun, om_fit, dt, weighting=None, prev=None, relaxation: float = 1.0):
+    """The D-fits of a D-step result ``mb``: one ``MagFit`` per scalar slot of its scaling data
+    (:func:`_scaling_data`), per-frequency weights by ``weighting`` (:func:`_fit_weights`), the data
+    optionally relaxed in log space from the previous fits ``prev``,
+    ``d ← d_prev (d / d_prev)^relaxation``."""
+    dd = _scaling_data(mb, bs, slots)
+    if relaxation != 1.0 and prev:
+        prev_mag = np.stack([np.abs(freqresp(f.W, om_fit)[:, 0, 0]) for f in prev], axis=1)
+        dd = prev_mag * (dd / prev_mag) ** relaxation
+    wts = _fit_weights(np.asarray(mb.upper), weighting)
+    return tuple(ffun(om_fit, dd[:, k], dt, wts) for k in range(dd.shape[1]))
+
+
+def _fit_summary(fits) -> tuple[tuple[int, ...], tuple[float, ...]]:
+    """Orders and errors of the D-fits a K-step used (empty for the unscaled first step)."""
+    return (tuple(f.order for f in fits), tuple(f.error for f in fits)) if fits else ((), ())
 
 
 def _scale_perf_rows(N, bs, alpha):
@@ -719,9 +753,8 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
 
     history: list[DKStep] = []
     fits = None
-    best = None  # (mu, iteration, K, gamma, fits, bounds)
+    best = None  # (mu, iteration, K, gamma, fits, bounds, next fits)
     stop = "max_iter"
-    next_fits = None
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
         Ps = scaled_plant(P, bs, nmeas, ncon, fits)
@@ -739,19 +772,11 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
             if best is None:
                 raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
             break
-        N = freqresp(cl, om_fit)
-        mb = dfun(N, bs)
+        mb = dfun(freqresp(cl, om_fit), bs)
         mu_peak = float(np.max(mb.upper))
-        orders = tuple(f.order for f in fits) if fits else ()
-        errs = tuple(f.error for f in fits) if fits else ()
+        orders, errs = _fit_summary(fits)
         # fit this K's D-scales now (they are also the result's "next" scalings)
-        dd = _scaling_data(mb, bs, slots)
-        if relaxation != 1.0 and fits:
-            # over-/under-relaxed update in log-scaling space from the D that produced this K
-            prev_mag = np.stack([np.abs(freqresp(f.W, om_fit)[:, 0, 0]) for f in fits], axis=1)
-            dd = prev_mag * (dd / prev_mag) ** relaxation
-        wts = _fit_weights(np.asarray(mb.upper), fit_weighting)
-        new_fits = tuple(ffun(om_fit, dd[:, k], dt, wts) for k in range(dd.shape[1]))
+        new_fits = _fit_scalings(mb, bs, slots, ffun, om_fit, dt, fit_weighting, fits, relaxation)
         secs = time.perf_counter() - t0
         history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs))
         say(f"dk {it:2d}: gamma {gamma:.5f}  mu {mu_peak:.5f}  orders {list(orders)}  {secs:5.2f} s")
@@ -780,23 +805,12 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
             say(f"dk {len(history):2d}: gamma {sg:.5f}  mu {mu_s:.5f}  orders {list(orders)}  "
                 f"{secs:5.2f} s  (direct search, {nev} K-steps)")
             if mu_s < mu_d:
-                dd = _scaling_data(mb, bs, slots)
-                wts = _fit_weights(np.asarray(mb.upper), fit_weighting)
-                next_fits = tuple(ffun(om_fit, dd[:, k], dt, wts) for k in range(dd.shape[1]))
+                next_fits = _fit_scalings(mb, bs, slots, ffun, om_fit, dt, fit_weighting)
                 mu_d, it_best, K, gamma, used_W, mb_design = mu_s, len(history), sK, float(sg), tuple(sW), mb
                 stop += f"; then direct search ({nev} K-steps)"
-    om_c, bc, up, lo, checks = _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma,
-                                            check_factor, check_method)
-    k = int(np.argmax(up))
-    say(f"dk done: best iteration {it_best}, mu {np.max(up):.5f} (check grid, {om_c.size} pts), "
-        f"lower {np.max(lo):.5f}; {stop}")
-    return MusynResult(
-        K=K, mu=float(np.max(up)), mu_lower=float(np.max(lo)), mu_omega=float(om_c[k]), gamma=gamma,
-        omega=omega, omega_check=om_c, bounds=bc, history=tuple(history), best_iteration=it_best,
-        scalings=used_W, scaling_labels=tuple(s[2] for s in slots), next_scalings=next_fits,
-        stop_reason=stop, certificate=Certificate(tuple(checks)),
-        seconds=time.perf_counter() - t_start, design_bounds=mb_design, omega_fit=om_fit,
-    )
+    return _finish(P, K, bs, slots, used_W, omega, om_fit, nmeas, ncon, gamma, check_factor, check_method,
+                   history=history, it_best=it_best, next_fits=next_fits, stop=stop, mb_design=mb_design,
+                   t_start=t_start, say=say)
 
 
 # ------------------------------------------------------------------------------ skewed μ-synthesis
@@ -948,14 +962,6 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
                 K, gamma = kfun(_divide_outputs(Ps, bs.col_slices[-1], alpha), nmeas, ncon)
             except Exception as exc:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
-            cl = lft_lower(P, K, nmeas, ncon)
-            if stability_margin(cl) <= 0:
-                raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
-            Nf = freqresp(cl, om_fit)
-            alpha = float(np.max(skewed_mu(Nf, bs, method="fast", lower=False).upper))
-            if not np.isfinite(alpha):
-                raise RuntimeError(f"the first K-step's controller (on S_α P, α = {alpha0}) is not robustly "
-                                   "stable on the grid; start from another alpha0")
             nev = 1
         else:
             try:
@@ -964,17 +970,22 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
                 stop = f"K-step failed at iteration {it}: {exc}"
                 say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
                 break
-            cl = lft_lower(P, K, nmeas, ncon)
-            if stability_margin(cl) <= 0:
-                stop = f"closed loop unstable at iteration {it}"
-                break
-            Nf = freqresp(cl, om_fit)
+        cl = lft_lower(P, K, nmeas, ncon)
+        if stability_margin(cl) <= 0:
+            if it == 1:
+                raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
+            stop = f"closed loop unstable at iteration {it}"
+            break
+        Nf = freqresp(cl, om_fit)
+        if it == 1:
+            alpha = float(np.max(skewed_mu(Nf, bs, method="fast", lower=False).upper))
+            if not np.isfinite(alpha):
+                raise RuntimeError(f"the first K-step's controller (on S_α P, α = {alpha0}) is not robustly "
+                                   "stable on the grid; start from another alpha0")
         mb = dfun(_scale_perf_rows(Nf, bs, alpha), bs)
         mu_peak = float(np.max(mb.upper))
-        orders = tuple(f.order for f in fits) if fits else ()
-        errs = tuple(f.error for f in fits) if fits else ()
-        dd = _scaling_data(mb, bs, slots)
-        new_fits = tuple(ffun(om_fit, dd[:, k], dt, None) for k in range(dd.shape[1]))
+        orders, errs = _fit_summary(fits)
+        new_fits = _fit_scalings(mb, bs, slots, ffun, om_fit, dt)
         secs = time.perf_counter() - t0
         history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha)))
         say(f"skewed dk {it:2d}: alpha {alpha:.5f}  gamma {gamma:.5f}  mu(S_a N) {mu_peak:.5f}  "
@@ -992,21 +1003,6 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
         alpha = alpha * min(1.0, max(mu_peak, 0.5))
 
     alpha_b, it_best, K, gamma, used_fits, mb_design, next_fits = best
-    used_W = tuple(f.W for f in used_fits)
-    om_c, bc, up, lo, checks = _final_check(P, K, bs, slots, used_W, omega, nmeas, ncon, gamma,
-                                            check_factor, check_method, alpha=alpha_b)
-    checks.append(Check("alpha certified by a scaled K-step", it_best > 1, detail=(
-        "‖D S_α F_l(P, K) D⁻¹‖∞ ≤ 1 by the γ-iteration (continuum)" if it_best > 1 else
-        "only the first, unscaled K-step succeeded: α is the fit-grid skewed μ")))
-    checks.append(Check("skewed mu <= alpha", bool(np.max(up) <= alpha_b * (1 + 1e-6)),
-                        float(np.max(up)), alpha_b, "check-grid skewed μ upper vs the K-step's level"))
-    k = int(np.argmax(up))
-    say(f"skewed dk done: best iteration {it_best}, alpha {alpha_b:.5f}, skewed mu {np.max(up):.5f} "
-        f"(check grid, {om_c.size} pts), lower {np.max(lo):.5f}; {stop}")
-    return MusynResult(
-        K=K, mu=float(np.max(up)), mu_lower=float(np.max(lo)), mu_omega=float(om_c[k]), gamma=gamma,
-        omega=omega, omega_check=om_c, bounds=bc, history=tuple(history), best_iteration=it_best,
-        scalings=used_W, scaling_labels=tuple(s[2] for s in slots), next_scalings=next_fits,
-        stop_reason=stop, certificate=Certificate(tuple(checks)),
-        seconds=time.perf_counter() - t_start, design_bounds=mb_design, omega_fit=om_fit, alpha=alpha_b,
-    )
+    return _finish(P, K, bs, slots, tuple(f.W for f in used_fits), omega, om_fit, nmeas, ncon, gamma,
+                   check_factor, check_method, history=history, it_best=it_best, next_fits=next_fits,
+                   stop=stop, mb_design=mb_design, t_start=t_start, say=say, alpha=alpha_b)
