@@ -23,6 +23,7 @@ from .lti import (
     bilinear_to_discrete,
     common_dt,
     four_block,
+    four_block_plant,
     freqresp,
     frequency_points,
     is_stable,
@@ -42,7 +43,7 @@ from .youla import DoublyCoprime, YoulaParam, dual_plant, youla, youla_controlle
 __all__ = [
     # plumbing and norms
     "GeneralizedPlant", "as_ss", "balance", "bilinear_to_continuous", "bilinear_to_discrete", "common_dt",
-    "four_block", "freqresp", "frequency_points", "is_stable", "lft_lower", "lft_upper", "partition", "poles",
+    "four_block", "four_block_plant", "freqresp", "frequency_points", "is_stable", "lft_lower", "lft_upper", "partition", "poles",
     "stability_margin", "h2norm", "hinfnorm", "hinfnorm_grid", "balanced_truncation", "Reduction",
     # certificates and assumptions
     "Certificate", "CertificateError", "Check", "AssumptionError", "check_riccati_assumptions",

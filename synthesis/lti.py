@@ -25,6 +25,7 @@ __all__ = [
     "lft_lower",
     "lft_upper",
     "four_block",
+    "four_block_plant",
     "freqresp",
     "frequency_points",
     "poles",
@@ -238,6 +239,35 @@ def lft_upper(H, Delta, n_out: int | None = None, n_in: int | None = None) -> co
     return lft_lower(Hs, Dl, n_to_delta, n_from_delta)
 
 
+def four_block_plant(P, nw: int = 0, nz: int = 0) -> control.StateSpace:
+    """Generalised plant of the four-block problem ``T(P, K)`` (Oomen 2014, eq. (5)), with ``u = K e``.
+
+    ``P``'s first ``nw`` inputs / ``nz`` outputs are perturbation channels ``w_Δ → z_Δ`` carried
+    through (for μ-synthesis on a model set ``F_u(H, Δ)``; 0 for a plain plant), the rest is the
+    plant ``y = P u_p``.  Inputs ``[w_Δ, r2, r1, u]``, outputs ``[z_Δ, y, u_tot, e]`` with
+    ``u_tot = u_p = r1 + u``, ``e = r2 − y``; closing ``u = K e`` (positive feedback in the
+    ``lft_lower`` convention) is ``C = K`` in negative feedback.  Raises ``ValueError`` if ``nw``,
+    ``nz`` exceed ``P``'s channels.
+    """
+    P = as_ss(P, "plant P")
+    A, B, C, D = ss_data(P)
+    if not (0 <= nw < B.shape[1] and 0 <= nz < C.shape[0]):
+        raise ValueError(f"nw = {nw}, nz = {nz} leave no plant channel of the {C.shape[0]}x{B.shape[1]} P")
+    n, nu, ny = A.shape[0], B.shape[1] - nw, C.shape[0] - nz
+    Bw, Bu, Cz, Cy = B[:, :nw], B[:, nw:], C[:nz], C[nz:]
+    Dzw, Dzu, Dyw, Dyu = D[:nz, :nw], D[:nz, nw:], D[nz:, :nw], D[nz:, nw:]
+    Z = np.zeros
+    Bg = np.hstack([Bw, Z((n, ny)), Bu, Bu])
+    Cg = np.vstack([Cz, Cy, Z((nu, n)), -Cy])
+    Dg = np.block([
+        [Dzw, Z((nz, ny)), Dzu, Dzu],
+        [Dyw, Z((ny, ny)), Dyu, Dyu],
+        [Z((nu, nw)), Z((nu, ny)), np.eye(nu), np.eye(nu)],
+        [-Dyw, np.eye(ny), -Dyu, -Dyu],
+    ])
+    return _with_dt(A, Bg, Cg, Dg, P.dt or 0)
+
+
 def four_block(P, C) -> control.StateSpace:
     """The four-block closed loop ``T(P, C) = [P; I] (I + C P)^{-1} [C, I]`` (Oomen 2014, eq. (2)).
 
@@ -250,22 +280,8 @@ def four_block(P, C) -> control.StateSpace:
     ny, nu = P.noutputs, P.ninputs
     if C.ninputs != ny or C.noutputs != nu:
         raise ValueError(f"controller C is {C.noutputs}x{C.ninputs}, plant P is {ny}x{nu}: need C {nu}x{ny}")
-    # Generalized plant with w = [r2; r1], u_c = controller output, y_c = r2 - y.
-    # u = r1 + u_c, y = P u ; outputs [y; u; r2 - y]; then K = C (controller sees r2 - y).
-    Ap, Bp, Cp, Dp = ss_data(P)
-    n = Ap.shape[0]
-    A = Ap
-    B = np.hstack([np.zeros((n, ny)), Bp, Bp])
-    Cg = np.vstack([Cp, np.zeros((nu, n)), -Cp])
-    D = np.block([
-        [np.zeros((ny, ny)), Dp, Dp],
-        [np.zeros((nu, ny)), np.eye(nu), np.eye(nu)],
-        [np.eye(ny), -Dp, -Dp],
-    ])
-    G = _with_dt(A, B, Cg, D, dt)
-    T = lft_lower(G, C, ny, nu)
-    # With u = r1 + C(r2 - y): T maps [r2; r1] -> [y; u], which equals [P; I](I + CP)^{-1}[C, I].
-    return T
+    # u = r1 + C(r2 - y): T maps [r2; r1] -> [y; u], which equals [P; I](I + CP)^{-1}[C, I]
+    return lft_lower(_with_dt(*ss_data(four_block_plant(P)), dt), C, ny, nu)
 
 
 def frequency_points(omega, dt: float = 0.0) -> np.ndarray:

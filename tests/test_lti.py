@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from synthesis.lti import (as_ss, bilinear_to_continuous, bilinear_to_discrete, common_dt, four_block, freqresp,
+from synthesis.lti import (as_ss, bilinear_to_continuous, bilinear_to_discrete, common_dt, four_block, four_block_plant, freqresp,
                            lft_lower, lft_upper, partition, stability_margin)
 from synthesis.norms import h2norm, hinfnorm
 
@@ -140,3 +140,10 @@ def test_hinfnorm_agrees_with_ab13dd(dt):
         A, B, C, D = ss_data(G)
         ref, _ = slycot.ab13dd("D" if dt else "C", "I", "N", "D", 6, 3, 2, A, np.eye(6), B, C, D, 1e-12)
         assert hinfnorm(G)[0] == pytest.approx(float(ref), rel=1e-9)
+
+
+def test_four_block_plant_rejects_channels_beyond_the_plant():
+    P = control.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [2.0]], np.zeros((2, 2)))
+    assert four_block_plant(P, 1, 1).ninputs == 1 + 1 + 1 + 1
+    with pytest.raises(ValueError, match="leave no plant channel"):
+        four_block_plant(P, 2, 1)

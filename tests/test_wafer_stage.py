@@ -191,8 +191,8 @@ def test_pipeline_model_and_sets(pipeline_sets):
 
 
 def test_generalised_plants_match_four_block():
-    from cases.wafer_stage.pipeline import U, four_block_plant, robust_plant
-    from synthesis.lti import four_block, lft_lower
+    from cases.wafer_stage.pipeline import U
+    from synthesis.lti import four_block, four_block_plant, lft_lower
     P = rigid_body_model() * U
     K = c_exp() * (1 / U)
     w = 2 * np.pi * np.array([3.0, 40.0, 300.0])
@@ -203,7 +203,7 @@ def test_generalised_plants_match_four_block():
     A, B, C, D = (np.asarray(M) for M in (P.A, P.B, P.C, P.D))
     H = control.ss(A, np.hstack([np.zeros((A.shape[0], 2)), B]), np.vstack([np.zeros((2, A.shape[0])), C]),
                    np.block([[np.zeros((2, 2)), np.zeros((2, 2))], [np.zeros((2, 2)), D]]), P.dt)
-    G = lft_lower(robust_plant(H, 2, 2), K, 2, 2)
+    G = lft_lower(four_block_plant(H, 2, 2), K, 2, 2)
     Gf = freqresp(G, w)
     assert np.allclose(Gf[:, 2:, 2:], ref, rtol=1e-9, atol=1e-12)
     assert np.allclose(Gf[:, :2, :], 0, atol=1e-12) and np.allclose(Gf[:, :, :2], 0, atol=1e-12)

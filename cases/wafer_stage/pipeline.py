@@ -40,19 +40,19 @@ from identification.frf import frf_closed_loop
 from identification.multisine import multisine
 from synthesis.dk import skewed_musyn
 from synthesis.hinf import hinfsyn
-from synthesis.lti import as_ss, balance, four_block, freqresp, is_stable
+from synthesis.lti import as_ss, balance, four_block_plant, freqresp
 from synthesis.reduction import balanced_truncation
 from uncertainty.overbound import overbound
 from uncertainty.performance import worst_case_performance
 from uncertainty.sets import rcr_set
 from uncertainty.validation import validation_bound
 
-from .controllers import c_exp, crossover_frequencies, sensitivity
+from .controllers import c_exp, closed_loop_stable, crossover_frequencies, sensitivity
 from .plant import DEFAULT_STAGE, DT, FS, StageParameters, standstill_disturbances, wafer_stage
 from .weights import LoopShapingWeights, criterion, criterion_grid, loop_shaping_weights
 
 __all__ = ["U", "Settings", "quick_settings", "full_settings", "ExperimentData", "run_experiments",
-           "four_block_plant", "robust_plant", "choose_overbound", "controller_in_metres", "PipelineResult", "run_pipeline"]
+           "choose_overbound", "controller_in_metres", "PipelineResult", "run_pipeline"]
 
 U = 1e6   # µm per metre: the design's position unit
 
@@ -121,43 +121,6 @@ def run_experiments(P_true_um, C_um, s: Settings, rng, *, lines=None, phases="sc
     y, u, r1 = np.array(ys), np.array(us), design.signals
     frf = frf_closed_loop(y, u, r1, C_um, period=s.period, dt=DT)
     return ExperimentData(design=design, y=y, u=u, r1=r1, frf=frf)
-
-
-def four_block_plant(Ps) -> control.StateSpace:
-    """Generalised plant of ``T(P_s, K)`` (eq. (5)): inputs ``[r2, r1, u]``, outputs
-    ``[y, u_tot, e]`` with ``u_tot = r1 + u``, ``y = P_s u_tot``, ``e = r2 − y``; ``u = K e``
-    (positive feedback in the ``lft_lower`` convention ⇔ ``C = K`` in negative feedback)."""
-    A, B, C, D = (np.asarray(M, float) for M in (Ps.A, Ps.B, Ps.C, Ps.D))
-    ny, nu, n = C.shape[0], B.shape[1], A.shape[0]
-    Z = np.zeros
-    Bg = np.hstack([Z((n, ny)), B, B])
-    Cg = np.vstack([C, Z((nu, n)), -C])
-    Dg = np.block([[Z((ny, ny)), D, D], [Z((nu, ny)), np.eye(nu), np.eye(nu)], [np.eye(ny), -D, -D]])
-    return control.ss(A, Bg, Cg, Dg, Ps.dt)
-
-
-def robust_plant(Hs, nr: int, nc: int) -> control.StateSpace:
-    """Generalised plant for μ-synthesis on ``P = F_u(H_s, Δ̄)`` (``H_s`` the shaped, normalised
-    set: inputs ``[w_Δ (nr), u_p]``, outputs ``[z_Δ (nc), y]``): inputs ``[w_Δ, r2, r1, u]``,
-    outputs ``[z_Δ, y, u_tot, e]`` (the skewed-μ scaling of the performance outputs is
-    :func:`synthesis.dk.skewed_musyn`'s)."""
-    A, B, C, D = (np.asarray(M, float) for M in (Hs.A, Hs.B, Hs.C, Hs.D))
-    n = A.shape[0]
-    nu = B.shape[1] - nr
-    ny = C.shape[0] - nc
-    Bw, Bu = B[:, :nr], B[:, nr:]
-    Cz, Cy = C[:nc], C[nc:]
-    Dzw, Dzu, Dyw, Dyu = D[:nc, :nr], D[:nc, nr:], D[nc:, :nr], D[nc:, nr:]
-    Z = np.zeros
-    Bg = np.hstack([Bw, Z((n, ny)), Bu, Bu])
-    Cg = np.vstack([Cz, Cy, Z((nu, n)), -Cy])
-    Dg = np.block([
-        [Dzw, Z((nc, ny)), Dzu, Dzu],
-        [Dyw, Z((ny, ny)), Dyu, Dyu],
-        [Z((nu, nr)), Z((nu, ny)), np.eye(nu), np.eye(nu)],
-        [-Dyw, np.eye(ny), -Dyu, -Dyu],
-    ])
-    return control.ss(A, Bg, Cg, Dg, Hs.dt)
 
 
 def choose_overbound(omega, gamma, orders=(1, 2, 3, 4), cap_factor: float = 1e-6):
@@ -341,7 +304,7 @@ def run_pipeline(s: Settings, seed: int = 0, log=print, *, synthesis: bool = Tru
             np_ev = res.controllers.get("C_NP")
             alpha0 = 2.0 * np_ev.J_nom if np_ev is not None else res.controllers["C_exp"].J_dyn
             om_dk = 2 * np.pi * np.geomspace(0.3, FS / 2 * 0.99, s.dk_grid)   # covers the J_WC grid
-            r = skewed_musyn(robust_plant(red.sys, nr, nc), [[nr, nc], [4, 4]], 2, 2, omega=om_dk,
+            r = skewed_musyn(four_block_plant(red.sys, nr, nc), [[nr, nc], [4, 4]], 2, 2, omega=om_dk,
                              alpha0=alpha0, max_iter=s.dk_iter, log=log)
             res.dk = r
             K = balance(w.W1 * r.K * w.W2)[0]
@@ -358,7 +321,7 @@ def run_pipeline(s: Settings, seed: int = 0, log=print, *, synthesis: bool = Tru
             Cm = controller_in_metres(ev.C_um)
             Cf = freqresp(ev.C_um, omega_t)
             S = sensitivity(Pt, Cf)
-            stable = is_stable(_four(P_true, Cm))
+            stable = closed_loop_stable(P_true, Cm)
             res.controllers[k] = ControllerEval(**{**ev.__dict__, "true_stable": stable,
                                                    "f_bw_true": crossover_frequencies(Pt, Cf, omega_t),
                                                    "S_peak_true": 20 * np.log10(np.max(np.abs(
@@ -367,10 +330,6 @@ def run_pipeline(s: Settings, seed: int = 0, log=print, *, synthesis: bool = Tru
                                                    if stable else float("inf")})
         res.seconds["true-system tests"] = time.perf_counter() - step_t0
     return res
-
-
-def _four(P, C):
-    return four_block(P, C)
 
 
 class _Stop(Exception):
