@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
-__all__ = ["CaseContext", "Section", "md_table", "fmt"]
+__all__ = ["CaseContext", "Section", "md_table", "fmt", "save_figure"]
 
 
 @dataclass(frozen=True)
@@ -65,3 +65,12 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence], digits: int = 6) -
     for r in rows:
         lines.append("| " + " | ".join(fmt(v, digits) for v in r) + " |")
     return "\n".join(lines)
+
+
+def save_figure(fig, path, dpi: int = 110) -> None:
+    """Lay out, write and close a matplotlib figure (every case's figures end this way)."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)

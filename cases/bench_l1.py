@@ -10,26 +10,17 @@ from __future__ import annotations
 
 import time
 
-import control
-
 from cases._report import CaseContext, Section, md_table
 from synthesis.l1 import _build_lp, _decay_length, _solve_lp
+from synthesis.reference import l1_reference
 from synthesis.youla import youla
 
 NAME = "bench-l1"
 
 
-def _reference_plant() -> control.StateSpace:
-    Pp = control.tf([1.0, -2.0], [1.0, -0.5, 0.0], 1.0)
-    W = control.tf([1.0, 0.0], [1.0, -0.9], 1.0)
-    WP = W * Pp
-    return control.ss(control.tf([[W.num[0][0], (-WP).num[0][0]], [[1.0], (-Pp).num[0][0]]],
-                                 [[W.den[0][0], WP.den[0][0]], [[1.0], Pp.den[0][0]]], 1.0))
-
-
 def run(ctx: CaseContext) -> Section:
     taps_list = [50, 100, 200, 400] + ([600, 800, 1000] if ctx.full else [])
-    par = youla(_reference_plant(), 1, 1)
+    par = youla(*l1_reference())
     decay = _decay_length(par)
     rows = []
     for n in taps_list:

@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 
-from ._report import CaseContext, Section, md_table
+from ._report import CaseContext, Section, md_table, save_figure
 
 NAME = "compare-solvers"
 
@@ -104,10 +104,8 @@ def _figure(ctx: CaseContext, sweep_rows) -> str:
     ax.set_title("H∞ synthesis time")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    fig.tight_layout()
     name = "compare_solvers_hinf_time.png"
-    fig.savefig(ctx.figure_path(name), dpi=120)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path(name), dpi=120)
     return name
 
 

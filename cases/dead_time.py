@@ -17,7 +17,7 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from cases._report import CaseContext, Section, md_table
+from cases._report import CaseContext, Section, md_table, save_figure
 from synthesis.classic.dtc import (QModel, c2d_filter, closed_loop_poles, do_dtc, do_filter, dtc1_tuning,
                                    dtc2_tuning, filtered_smith_predictor, mmsp, rs_margin, sample_model, simulate)
 from synthesis.lti import freqresp, ss_data
@@ -188,9 +188,7 @@ def _plot(ctx, fname, title, t, r, q, sims):
     axs[0].set_title(title)
     for ax in axs:
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(ctx.figure_path(fname), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path(fname))
     return fname
 
 

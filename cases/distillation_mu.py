@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cases._report import CaseContext, Section, md_table
+from cases._report import CaseContext, Section, md_table, save_figure
 from synthesis.dk import musyn, sb10ad_k_step, scaled_plant
 from synthesis.reference import distillation_inverse_controller, distillation_plant
 from synthesis.lti import freqresp, lft_lower
@@ -91,9 +91,7 @@ def run(ctx: CaseContext) -> Section:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("RP μ(ω) on the check grid")
-    fig.tight_layout()
-    fig.savefig(ctx.figure_path("distillation_mu_bounds.png"), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path("distillation_mu_bounds.png"))
 
     fig, ax = plt.subplots(figsize=(7, 4))
     md_data = r.design_bounds
@@ -110,9 +108,7 @@ def run(ctx: CaseContext) -> Section:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("D-scales of the best controller")
-    fig.tight_layout()
-    fig.savefig(ctx.figure_path("distillation_dscales.png"), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path("distillation_dscales.png"))
 
     md_txt = "\n\n".join([
         "Inverse-based controller on the 61-point grid (S&P §8.12.3):",

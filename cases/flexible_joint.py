@@ -15,7 +15,7 @@ import control
 import cvxpy as cp
 import numpy as np
 
-from cases._report import CaseContext, Section, fmt, md_table
+from cases._report import CaseContext, Section, fmt, md_table, save_figure
 from synthesis.certificate import Check
 from synthesis.classic.gpc import FLEXIBLE_JOINT, flexible_joint_model, gpc
 from synthesis.classic.rst import loop_margins, rst_sensitivities
@@ -269,10 +269,8 @@ def run(ctx: CaseContext) -> Section:
         ax.set_ylabel("magnitude (dB)")
     axs[0, 0].legend(fontsize=7, loc="lower right")
     fig.suptitle("Flexible joint: GPC/PSRMC vs convex Youla-Q design")
-    fig.tight_layout()
     f1 = "flexible_joint_sensitivities.png"
-    fig.savefig(ctx.figure_path(f1), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path(f1))
 
     # the paper's tuning path (Figs. 6-7): λ ≈ 0 without/with Wu, then λ = 0.01
     path = [("λ = 0, no Wu (initial)", dict(lam=1e-9, Wu=None)), ("λ = 0, Wu = 1/(1+z⁻¹)", dict(lam=1e-9, Wu=WU)),
@@ -295,10 +293,8 @@ def run(ctx: CaseContext) -> Section:
     axs[1].semilogx(w2, 20 * np.log10(np.maximum(rs_template(w2), 1e-12)), "k", lw=0.8, label="RS template")
     axs[1].set_ylim(-60, 80)
     axs[0].legend(fontsize=8)
-    fig.tight_layout()
     f2 = "flexible_joint_gpc_tuning.png"
-    fig.savefig(ctx.figure_path(f2), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path(f2))
     ptable = md_table(["GPC (sh=2, ph=33, ch=4, h_o=5, ζ_o=0.707)", "ΔM", "Δτ (ms)", "ω_B of T", "peak RS (dB)",
                        "RS at ω_s/2 (dB)"], prow, digits=4)
 

@@ -15,12 +15,13 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from cases._report import CaseContext, Section, md_table
+from cases._report import CaseContext, Section, md_table, save_figure
 from synthesis.adaptive_q import adaptive_q, periodic_disturbance
 from synthesis.l1 import l1_norm, l1syn
 from synthesis.lti import lft_lower, poles
 from synthesis.norms import h2norm, hinfnorm
 from synthesis.qdesign import QDesign, fir
+from synthesis.reference import weighted_sensitivity
 
 NAME = "youla-l1"
 L1_OPT = 29.0 / 11.0  # DESIGN.md reference value
@@ -37,12 +38,9 @@ def weight_tf(dt: float = 1.0):
 
 
 def generalized_plant(dt: float = 1.0) -> control.StateSpace:
-    """w, u → z = W(w + P u), y = w + P u (so that Φ = T_zw = W(1 + PQ) in the Youla form with K0 = 0;
-    the sign of Q is immaterial)."""
-    P, W = plant_tf(dt), weight_tf(dt)
-    top = control.tf([[W.num[0][0], (W * P).num[0][0]], [[1.0], P.num[0][0]]],
-                     [[W.den[0][0], (W * P).den[0][0]], [[1.0], P.den[0][0]]], dt)
-    return control.ss(control.tf2ss(top))
+    """w, u → z = W(w − P u), y = w − P u (:func:`synthesis.reference.weighted_sensitivity`), so that
+    Φ = T_zw = W(1 − PQ) in the Youla form with K0 = 0."""
+    return weighted_sensitivity(plant_tf(dt), weight_tf(dt))[0]
 
 
 def nevanlinna_pick_bound() -> float:
@@ -134,10 +132,8 @@ def run(ctx: CaseContext) -> Section:
     axs[1, 1].set_title("adaptive-Q: FIR coefficients θ(t)")
     for ax in axs.ravel():
         ax.grid(alpha=0.3)
-    fig.tight_layout()
     fname = "youla_l1_designs.png"
-    fig.savefig(ctx.figure_path(fname), dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.figure_path(fname))
 
     md = f"""{__doc__.split(chr(10), 1)[1].strip()}
 

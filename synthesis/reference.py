@@ -20,6 +20,8 @@ __all__ = [
     "additive_unstable",
     "fast_sampled_motion",
     "singular_d12",
+    "weighted_sensitivity",
+    "l1_reference",
     "random_plant",
     "DISTILLATION_G0",
     "distillation_plant",
@@ -88,6 +90,24 @@ def fast_sampled_motion(dt: float = 1 / 2500) -> tuple[control.StateSpace, int, 
     D = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.01], [0.0, 1e-3, 0.0]])
     Pc = control.ss(A, np.hstack([Bd, Bn, Bu]), np.vstack([C1, C2]), D)
     return control.c2d(Pc, dt, "zoh"), 1, 1
+
+
+def weighted_sensitivity(P, W) -> tuple[control.StateSpace, int, int]:
+    """SISO weighted-sensitivity problem: inputs ``[w, u]``, outputs ``[z, y]`` with
+    ``z = W (w − P u)``, ``y = w − P u`` — about ``K0 = 0`` (stable ``P``) the Youla form is
+    ``T_zw = W (1 − P Q)``.  ``P``, ``W``: SISO transfer functions with the same ``dt``."""
+    P, W = control.tf(P), control.tf(W)
+    WP = W * P
+    tf = control.tf([[W.num[0][0], (-WP).num[0][0]], [[1.0], (-P).num[0][0]]],
+                    [[W.den[0][0], WP.den[0][0]], [[1.0], P.den[0][0]]], P.dt)
+    return control.ss(tf), 1, 1
+
+
+def l1_reference() -> tuple[control.StateSpace, int, int]:
+    """DESIGN.md's ℓ1 reference (:func:`weighted_sensitivity`): ``P(λ) = λ(1 − 2λ)/(1 − 0.5λ)``,
+    ``W = 1/(1 − 0.9λ)``, ``λ = z⁻¹``, ``dt = 1``; ``min_Q ‖W(1 − PQ)‖₁ = 29/11``."""
+    return weighted_sensitivity(control.tf([1.0, -2.0], [1.0, -0.5, 0.0], 1.0),
+                                control.tf([1.0, 0.0], [1.0, -0.9], 1.0))
 
 
 def singular_d12() -> tuple[control.StateSpace, int, int]:

@@ -7,14 +7,12 @@ from scipy.optimize import minimize_scalar
 
 from synthesis.l1 import impulse_samples, l1_norm, l1syn
 from synthesis.lti import lft_lower
+from synthesis.reference import weighted_sensitivity
 
 
 def _sensitivity_plant(num_p, den_p, num_w, den_w, dt=1.0):
     """Generalized plant z = W (w - P u), y = w - P u (so min ‖z‖ over stable Q is min ‖W(1 - PQ)‖)."""
-    Pp, W = control.tf(num_p, den_p, dt), control.tf(num_w, den_w, dt)
-    WP = W * Pp
-    return control.ss(control.tf([[W.num[0][0], (-WP).num[0][0]], [[1.0], (-Pp).num[0][0]]],
-                                 [[W.den[0][0], WP.den[0][0]], [[1.0], Pp.den[0][0]]], dt))
+    return weighted_sensitivity(control.tf(num_p, den_p, dt), control.tf(num_w, den_w, dt))[0]
 
 
 # P(λ) = λ(1 - 2λ)/(1 - 0.5λ) = (z - 2)/(z (z - 0.5)),  W = 1/(1 - 0.9λ) = z/(z - 0.9)   (λ = z^-1)

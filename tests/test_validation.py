@@ -25,11 +25,16 @@ def _mimo():
     return P, C
 
 
-def test_noise_free_siso_equals_true_perturbation_and_contains():
+def _siso_true_member():
+    """The SISO loop, its dual-Youla set and a "true" plant: the member of a known stable Δ."""
     P, C = _siso()
     ms = dual_youla_set(P, C)
     Dtrue = control.ss(control.tf([0.3, 0.6], [1.0, 5.0]))
-    Po = ms.member(Dtrue)
+    return P, C, ms, Dtrue, ms.member(Dtrue)
+
+
+def test_noise_free_siso_equals_true_perturbation_and_contains():
+    P, C, ms, Dtrue, Po = _siso_true_member()
     data = {"id": FRD(OM_ID, freqresp(four_block(Po, C), OM_ID)),
             "val": FRD(OM_VAL, freqresp(four_block(Po, C), OM_VAL)),
             "open": FRD(OM_ID, freqresp(Po, OM_ID))}
@@ -81,10 +86,7 @@ def _noisy(To, Cf, sigma, periods, rng):
 
 
 def test_noisy_containment_at_stated_confidence_over_100_seeds():
-    P, C = _siso()
-    ms = dual_youla_set(P, C)
-    Dtrue = control.ss(control.tf([0.3, 0.6], [1.0, 5.0]))
-    Po = ms.member(Dtrue)
+    P, C, ms, Dtrue, Po = _siso_true_member()
     om = OM_ID[::2]
     To = freqresp(four_block(Po, C), om)
     Cf = freqresp(C, om)

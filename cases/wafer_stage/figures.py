@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cases._report import save_figure
 from synthesis.lti import freqresp
 
 from .controllers import sensitivity
@@ -46,9 +47,7 @@ def fig_frf_model(path, frf, P_hat, P_true_um, env=None):
     axes[1, 0].set_xlabel("frequency [Hz]")
     axes[1, 1].set_xlabel("frequency [Hz]")
     axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path.name
 
 
@@ -65,9 +64,7 @@ def fig_gamma(path, vb, ob, dt):
     ax.set_ylabel("γ(ω) = σ̄(Δ)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path.name
 
 
@@ -89,9 +86,7 @@ def fig_controllers(path, ctrls):
     axes[0, 0].legend(fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("frequency [Hz]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path.name
 
 
@@ -116,9 +111,7 @@ def fig_sensitivities(path, ctrls, P_hat, frf):
             ax.legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("frequency [Hz]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path.name
 
 
@@ -134,9 +127,7 @@ def fig_errors(path_t, path_c, sims):
             axes[r, i].grid(True, alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(path_t, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path_t)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for name, s in sims.items():
         for i in range(2):
@@ -146,7 +137,5 @@ def fig_errors(path_t, path_c, sims):
         axes[i].set_xlabel("frequency [Hz]")
         axes[i].grid(True, which="both", alpha=0.3)
         axes[i].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path_c, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path_c)
     return path_t.name, path_c.name
