@@ -159,7 +159,7 @@ class _LP:
     """The feasibility LPs of one fixed-order fit (internal: holds the rows reused by every step)."""
 
     def __init__(self, c, logd, w, n, lower, upper=None):
-        self.n, self.lower, self.w, self.upper = n, lower, w, upper
+        self.n, self.lower, self.w = n, lower, w
         self.V = _cheb_matrix(c, n)
         self.d2 = np.exp(2 * logd)
         self.logd = logd
@@ -169,6 +169,13 @@ class _LP:
         self.floor = _FLOOR * min(1.0, float(self.d2.min() / self.d2.max()))
         self.grid = np.cos(np.linspace(0, np.pi, _N_GRID))
         self.floor_pts: list[float] = []
+        # rows of the optional hard cap |W|² = B/A ≤ upper² on a dense circle grid and at the data
+        # (dense: a cap that is tight at the data's peak must not bulge between grid points); built
+        # once, used by every LP of the bisection
+        self.cap_block = None
+        if upper is not None:
+            Gc = np.vstack([_cheb_matrix(np.cos(np.linspace(0, np.pi, _N_CAP)), n), self.V])
+            self.cap_block = np.hstack([Gc / upper ** 2, -Gc, np.zeros((Gc.shape[0], 1))])   # B/upper² − A ≤ 0
 
     def solve(self, e: float):
         """Max-slack LP at error level ``e``; returns (slack, b, a) or None if it failed."""
@@ -193,11 +200,8 @@ class _LP:
         blocks = [np.hstack([-rows, np.ones((2 * m, 1))]),
                   np.hstack([-np.vstack([np.hstack([Gf, Z]), np.hstack([Z, Gf])]),
                              np.zeros((2 * G.shape[0], 1))])]
-        if self.upper is not None:
-            # hard cap |W|² = B/A ≤ upper² on a dense circle grid and at the data: B/upper² − A ≤ 0
-            # (dense: a cap that is tight at the data's peak must not bulge between grid points)
-            Gc = np.vstack([_cheb_matrix(np.cos(np.linspace(0, np.pi, _N_CAP)), n), self.V])
-            blocks.append(np.hstack([Gc / self.upper ** 2, -Gc, np.zeros((Gc.shape[0], 1))]))
+        if self.cap_block is not None:
+            blocks.append(self.cap_block)
         A_ub = np.vstack(blocks)
         b_ub = np.zeros(A_ub.shape[0])
         # normalisation: the mean of A over the circle is 1
