@@ -17,6 +17,7 @@ import numpy as np
 from synthesis.certificate import Certificate, Check
 from synthesis.lti import freqresp, is_stable, poles
 from synthesis.magfit import MagFit, overbound_fit
+from synthesis.norms import hinfnorm
 
 __all__ = ["Overbound", "overbound"]
 
@@ -26,7 +27,8 @@ class Overbound:
     """``W`` (SISO StateSpace, stable, minimum phase, ``|W(jω_i)| ≥ γ_i``), ``order``, ``static``
     (``sup_i γ_i``), ``max_ratio`` / ``mean_ratio`` (of ``|W(jω_i)|/γ_i`` over the data, ≥ 1: the
     tightness), ``static_max_ratio`` / ``static_mean_ratio`` (the same for the constant ``sup γ``),
-    ``fit`` (the :class:`synthesis.magfit.MagFit`), ``certificate`` (re-evaluated here)."""
+    ``fit`` (the :class:`synthesis.magfit.MagFit`), ``certificate`` (re-evaluated here), ``peak``
+    (``‖W_γ‖∞`` over the whole axis, AB13DD; ``P_dyn ⊆ P_sta`` iff ``peak ≤ static``)."""
 
     W: control.StateSpace
     order: int
@@ -37,6 +39,7 @@ class Overbound:
     static_mean_ratio: float
     fit: MagFit
     certificate: Certificate
+    peak: float
 
 
 def overbound(omega, gamma, order: int | None = 2, *, dt: float = 0.0, max_order: int = 4,
@@ -82,15 +85,13 @@ def overbound(omega, gamma, order: int | None = 2, *, dt: float = 0.0, max_order
         Check("W_γ minimum phase (invertible feedthrough, stable zeros)", minphase),
         Check("magfit certificate", fit.certificate.passed),
     )
+    peak = float(hinfnorm(W)[0])
     if cap is not None:
-        from synthesis.norms import hinfnorm
-
-        peak = float(hinfnorm(W)[0])
         checks += (Check("‖W_γ‖∞ ≤ cap", bool(peak <= cap * (1 + 1e-6)), peak, float(cap),
                          "AB13DD peak of |W_γ| over the whole axis"),)
     return Overbound(W=W, order=fit.order, static=gmax, max_ratio=float(ratio.max()),
                      mean_ratio=float(ratio.mean()), static_max_ratio=float((gmax / g).max()),
-                     static_mean_ratio=float((gmax / g).mean()), fit=fit, certificate=Certificate(checks))
+                     static_mean_ratio=float((gmax / g).mean()), fit=fit, certificate=Certificate(checks), peak=peak)
 
 
 def _zeros_matrix(W) -> np.ndarray:

@@ -27,11 +27,6 @@ PAPER_TABLE_II = {  # Table II: σx, σy, px, py [nm]
 }
 
 
-def _wg_inf(W) -> float:
-    from synthesis.norms import hinfnorm
-    return float(hinfnorm(W)[0])
-
-
 def _holds(b: bool) -> str:
     return "**holds**" if b else "**does not hold**"
 
@@ -66,7 +61,7 @@ def run(ctx: CaseContext) -> Section:
         vb = res.validation
         md += [f"Validation: γ = sup γ(ω) = {vb.static:.4g} (paper {PAPER_GAMMA}), attained on "
                f"'{vb.worst_set}' at {vb.worst_omega / 2 / np.pi:.1f} Hz; W_γ of order {res.overbound.order} "
-               f"(‖W_γ‖∞ = {_wg_inf(res.overbound.W):.7g}, capped at sup γ; |W_γ|/γ over the data: mean "
+               f"(‖W_γ‖∞ = {res.overbound.peak:.7g}, capped at sup γ; |W_γ|/γ over the data: mean "
                f"{res.overbound.mean_ratio:.3g}, max {res.overbound.max_ratio:.3g} — issue 6's target max ratio ≤ 1.5 at order ≤ 4 "
                f"{'is met' if res.overbound.max_ratio <= 1.5 else 'is not met'}); every validation data set lies in "
                f"P_sta (and P_dyn) by construction of γ and |W_γ| ≥ γ "
@@ -91,7 +86,7 @@ def run(ctx: CaseContext) -> Section:
             tol = 1e-3 * bound
             c1 = ce.J_nom <= ce.J_dyn + 1e-9
             # P_dyn ⊆ P_sta up to ‖W_γ‖∞ / sup γ (the overbound is capped there, certified by AB13DD)
-            wg_ratio = _wg_inf(res.overbound.W) / res.gamma
+            wg_ratio = res.overbound.peak / res.gamma
             c2 = ce.J_dyn <= ce.J_sta * max(wg_ratio, 1.0) + 1e-9
             c3 = ce.J_sta <= bound
             c3t = ce.J_sta <= bound + tol
