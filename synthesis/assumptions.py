@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .lti import GeneralizedPlant
-from .normalize import normalize_plant
+from .normalize import DATA_SCALE, normalize_plant
 
 __all__ = [
     "AssumptionError",
@@ -62,9 +62,8 @@ def check_stabilizable_detectable(g: GeneralizedPlant) -> None:
     """(A1): raise :class:`AssumptionError` naming the unstabilizable / undetectable modes (judged
     on the balanced plant, so that the PBH rank test does not depend on the state units)."""
     if g.nx:
-        # balance (A, B2, C2) alone: the performance channels may be in any units
-        g = normalize_plant(g.replace(B1=np.zeros_like(g.B1), C1=np.zeros_like(g.C1), D11=np.zeros_like(g.D11),
-                                      D12=np.zeros_like(g.D12), D21=np.zeros_like(g.D21)), orthonormal=False).g
+        # on the normalised plant: channel and state units do not change which modes are reachable
+        g = normalize_plant(g, orthonormal=False, gamma_scale=DATA_SCALE).g
     bad = unstabilizable_modes(g.A, g.B2, g.dt)
     if bad.size:
         raise AssumptionError(

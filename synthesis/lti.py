@@ -469,7 +469,9 @@ def balance(sys) -> tuple[control.StateSpace, np.ndarray]:
     n = A.shape[0]
     if n == 0:
         return sys, np.ones(0)
-    _, As, Bs, Cs, s = slycot.tb01id(n, B.shape[1], C.shape[0], 0.0, A.copy(), B.copy(), C.copy(), job="A")
+    # maxred: TB01ID reduces the norm at most 10× per step across zero rows/columns by default,
+    # which leaves a state scaling of 10^±6 half undone; allow it to undo any scaling
+    _, As, Bs, Cs, s = slycot.tb01id(n, B.shape[1], C.shape[0], 1e30, A.copy(), B.copy(), C.copy(), job="A")
     return ss_from_matrices(As, Bs, Cs, D, sys.dt or 0), np.asarray(s)
 
 

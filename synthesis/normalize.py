@@ -8,22 +8,26 @@ in this order (each step exact; none changes which controllers are optimal):
    :func:`synthesis.lti.bilinear_to_continuous`);
 2. removal of ``D22`` by the loop shift ``K̃ = K (I − D22 K)^{-1}`` (the closed loop of ``K`` on the
    plant equals that of ``K̃`` on the plant with ``D22 = 0``);
-3. a scaling of the performance channels, ``w = w̃ / s_w``, ``z̃ = z / s_z`` with ``s_w s_z = c``,
-   which divides every closed-loop norm by ``c`` — with ``c`` an estimate of the optimum the
-   solver works at ``γ ≈ 1`` (without one, ``c = σ̄[B1; D21] σ̄[C1, D12]``, which brings both
-   sides to unit size); ``s_w / s_z`` equalises ``σ̄[B1; D21]`` and ``σ̄[C1, D12]``;
-4. a state similarity (SLICOT TB01ID diagonal balancing of ``[[A, B], [C, 0]]``, or a given ``T``);
+3. unit-norm columns of ``[B2; D12]`` and rows of ``[C2, D21]`` (diagonal changes of ``u`` and
+   ``y``), then a scaling of the performance channels, ``w = w̃ / s_w``, ``z̃ = z / s_z`` with
+   ``s_w s_z = c``, which divides every closed-loop norm by ``c`` — with ``c`` an estimate of the
+   optimum the solver works at ``γ ≈ 1`` (without one, ``c = σ̄[B1; D21] σ̄[C1, D12]``, which brings
+   both sides to unit size); ``s_w / s_z`` equalises ``σ̄[B1; D21]`` and ``σ̄[C1, D12]``;
+4. a state similarity (SLICOT TB01ID diagonal balancing of ``[[A, B], [C, 0]]``, alternated with
+   the channel scalings of step 3 so that neither depends on the user's units; or a given ``T``),
+   after which step 3 is computed in the new coordinates;
 5. a change of control and measurement coordinates ``u = T_u ũ``, ``ỹ = T_y y`` — orthonormal
    ``D12`` columns and ``D21`` rows where they have full rank (``D12ᵀ D12 = I``, ``D21 D21ᵀ = I``,
    the normalisation of Zhou, Doyle & Glover 1996, §17.1), otherwise unit-norm columns of
    ``[B2; D12]`` and rows of ``[C2, D21]``.
 
 :meth:`NormalizedPlant.controller` maps a controller of the normalised plant back through steps
-5, 2 and 1 (steps 3 and 4 do not touch the controller).
+3, 5, 2 and 1 (the performance scaling and the state similarity do not touch it).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import control
@@ -70,6 +74,11 @@ class NormalizedPlant:
     dt: float
     bilinear_alpha: float | None = None
 
+    def transformed(self, T: np.ndarray) -> "NormalizedPlant":
+        """The same normalisation followed by the state similarity ``x̃ = T x̂`` (e.g. one that
+        balances a first solution's Lyapunov matrices); the controller map is unchanged."""
+        return dataclasses.replace(self, g=_similarity(self.g, T), T=self.T @ T)
+
     def controller(self, Kn: control.StateSpace) -> control.StateSpace:
         """The controller of the original plant for a controller ``Kn`` of the normalised one
         (``u = K y``, positive feedback as :func:`synthesis.lti.lft_lower`).
@@ -115,17 +124,55 @@ def _io_maps(g: GeneralizedPlant, orthonormal: bool) -> tuple[np.ndarray, np.nda
 DATA_SCALE = "data"
 
 
+def _sides(g: GeneralizedPlant) -> tuple[float, float]:
+    a = float(np.linalg.norm(np.vstack([g.B1, g.D21]), 2)) if g.nw else 0.0
+    b = float(np.linalg.norm(np.hstack([g.C1, g.D12]), 2)) if g.nz else 0.0
+    return a, b
+
+
+def _scale_wz(g: GeneralizedPlant, sw: float, sz: float) -> GeneralizedPlant:
+    """``w = w̃ / sw``, ``z̃ = z / sz``: every closed-loop norm divided by ``sw sz``."""
+    return g.replace(B1=g.B1 / sw, C1=g.C1 / sz, D11=g.D11 / (sw * sz), D12=g.D12 / sz, D21=g.D21 / sw)
+
+
+def _similarity(g: GeneralizedPlant, T: np.ndarray) -> GeneralizedPlant:
+    Ti = np.linalg.inv(T)
+    return g.replace(A=Ti @ g.A @ T, B1=Ti @ g.B1, B2=Ti @ g.B2, C1=g.C1 @ T, C2=g.C2 @ T)
+
+
+_BALANCE_PASSES = 2
+
+
+def _unit_channels(g: GeneralizedPlant, scale_wz: bool = True) -> tuple[GeneralizedPlant, np.ndarray, np.ndarray]:
+    """Unit-norm columns of ``[B2; D12]`` and rows of ``[C2, D21]`` (diagonal ``Du``, ``Dy``), then,
+    with ``scale_wz``, both performance sides to unit size: every unit the user chose for ``u``,
+    ``y``, ``w`` and ``z`` removed (each scaling is exact, and repeating it changes nothing)."""
+    cn = np.linalg.norm(np.vstack([g.B2, g.D12]), axis=0)
+    rn = np.linalg.norm(np.hstack([g.C2, g.D21]), axis=1)
+    Du = np.diag(1.0 / np.where(cn > 0, cn, 1.0))
+    Dy = np.diag(1.0 / np.where(rn > 0, rn, 1.0))
+    g = g.replace(B2=g.B2 @ Du, D12=g.D12 @ Du, C2=Dy @ g.C2, D21=Dy @ g.D21)
+    if scale_wz:
+        a, b = _sides(g)
+        if a > 0 and b > 0:
+            g = _scale_wz(g, a, b)
+    return g, Du, Dy
+
+
 def normalize_plant(g: GeneralizedPlant, *, bilinear: bool = False, gamma_scale: float | str = 1.0,
-                    T: np.ndarray | None = None, orthonormal: bool = True) -> NormalizedPlant:
+                    T: np.ndarray | None = None, orthonormal: bool = True, split: float = 1.0) -> NormalizedPlant:
     """Normalise ``g`` for synthesis (steps 1–5 of the module docstring).
 
     ``bilinear``: discrete plants are mapped to continuous time first (H∞ only: the bilinear map
     does not preserve H2 norms).  ``gamma_scale``: ``c > 0`` of step 3, or ``"data"`` for the
-    data's own scale (``NormalizedPlant.gamma_scale`` then says which).  ``T``: a state similarity
-    to use instead of TB01ID balancing (e.g. one that balances a first solution's Lyapunov
-    matrices).  ``orthonormal``: step 5 orthonormalises full-rank ``D12``/``D21``; otherwise (or for
-    rank-deficient ones) it scales to unit norms.
+    data's own scale ``σ̄[B1; D21] σ̄[C1, D12]`` (``NormalizedPlant.gamma_scale`` says which).
+    ``T``: a state similarity to use instead of TB01ID balancing.  ``orthonormal``: step 5
+    orthonormalises full-rank ``D12``/``D21``; otherwise (or for rank-deficient ones) it scales to
+    unit norms.  ``split``: a factor on ``s_w / s_z`` of step 3 (``> 1`` shrinks ``B1`` and grows
+    ``C1``) — the problem is the same, but an interior-point solver's accuracy is not.
     """
+    if not (np.isfinite(split) and split > 0):
+        raise ValueError(f"split must be positive and finite, got {split!r}")
     if gamma_scale != DATA_SCALE and not (np.isfinite(gamma_scale) and gamma_scale > 0):
         raise ValueError(f"gamma_scale must be positive and finite or {DATA_SCALE!r}, got {gamma_scale!r}")
     dt, alpha = g.dt, None
@@ -133,26 +180,26 @@ def normalize_plant(g: GeneralizedPlant, *, bilinear: bool = False, gamma_scale:
         alpha = 2.0 / dt
         g = partition(bilinear_to_continuous(g.ss(), alpha), g.ny, g.nu)
     D22 = g.D22.copy()
-    # split c = s_w s_z between the two sides so that [B1; D21] and [C1, D12] end up of one size:
-    # a disturbance channel measured in µN and an error in km then normalise alike
-    a = float(np.linalg.norm(np.vstack([g.B1, g.D21]), 2)) if g.nw else 0.0
-    b = float(np.linalg.norm(np.hstack([g.C1, g.D12]), 2)) if g.nz else 0.0
-    ratio = a / b if a > 0 and b > 0 else 1.0
+    g = g.replace(D22=np.zeros_like(D22))
+    n = g.nx
+    if T is None:
+        # Balancing sees B and C at the sizes the channel scalings give them, and those sizes depend
+        # on the state coordinates: alternating the two brings coordinates closer to ones that do
+        # not depend on the user's units (TB01ID scales by powers of 2, so not exactly).
+        T = np.eye(n)
+        for _ in range(_BALANCE_PASSES if n else 0):
+            h, _, _ = _unit_channels(_similarity(g, T))
+            T = T @ np.diag(balance(h.ss())[1])
+    if n:
+        g = _similarity(g, T)
+    g, Du, Dy = _unit_channels(g, scale_wz=False)
+    a, b = _sides(g)
+    ratio = split * (a / b if a > 0 and b > 0 else 1.0)
     if gamma_scale == DATA_SCALE:  # without an estimate of the optimum: both sides to unit size
         gamma_scale = a * b if a > 0 and b > 0 else 1.0
-    sw, sz = np.sqrt(gamma_scale * ratio), np.sqrt(gamma_scale / ratio)
-    g = g.replace(B1=g.B1 / sw, C1=g.C1 / sz, D11=g.D11 / gamma_scale, D12=g.D12 / sz, D21=g.D21 / sw,
-                  D22=np.zeros_like(D22))
-    n = g.nx
-    if n and T is None:
-        s = balance(g.ss())[1]
-        T = np.diag(s)
-    elif T is None:
-        T = np.eye(0)
-    if n:
-        Ti = np.linalg.inv(T)
-        g = g.replace(A=Ti @ g.A @ T, B1=Ti @ g.B1, B2=Ti @ g.B2, C1=g.C1 @ T, C2=g.C2 @ T)
+    g = _scale_wz(g, np.sqrt(gamma_scale * ratio), np.sqrt(gamma_scale / ratio))
     Tu, Ty = _io_maps(g, orthonormal)
     g = g.replace(B2=g.B2 @ Tu, D12=g.D12 @ Tu, C2=Ty @ g.C2, D21=Ty @ g.D21)
+    Tu, Ty = Du @ Tu, Ty @ Dy
     return NormalizedPlant(g=g, gamma_scale=float(gamma_scale), T=T, Tu=Tu, Ty=Ty, D22=D22, dt=dt,
                            bilinear_alpha=alpha)

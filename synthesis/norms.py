@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg as sla
 import slycot
 
-from .lti import as_ss, freqresp, is_discrete, is_stable, poles, ss_data, stable_beyond_rounding
+from .lti import as_ss, balance, freqresp, is_discrete, is_stable, poles, ss_data, stable_beyond_rounding
 
 __all__ = ["hinfnorm", "h2norm", "hinfnorm_grid", "sigma_max"]
 
@@ -165,9 +165,12 @@ def h2norm(sys) -> float:
     """H2 norm of a stable system (SLICOT AB13BD).
 
     Continuous time: ``inf`` when ``D != 0`` (beyond rounding, 1e-12 relative to ``|B||C|``) or unstable.  Discrete time includes the ``D`` term
-    (``‖G‖2² = trace(D^T D + B^T Q B)`` with ``Q`` the observability Gramian).
+    (``‖G‖2² = trace(D^T D + B^T Q B)`` with ``Q`` the observability Gramian).  The system is
+    balanced (TB01ID) first: the Gramian of a realisation whose states span 10^±6 loses digits.
     """
     sys = as_ss(sys)
+    if sys.nstates:
+        sys = balance(sys)[0]
     A, B, C, D = ss_data(sys)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     if m == 0 or p == 0:

@@ -32,6 +32,8 @@ __all__ = ["SynthesisResult", "LowerBound", "Certified", "synthesis_certificate"
 
 # A re-evaluated norm may exceed the bound the method claims by this relative amount only.
 _BOUND_RTOL = 1e-6
+# The certificate's own sweep, independent of AB13DD (which hinfnorm already cross-checks densely).
+_SWEEP_POINTS = 600
 
 
 @dataclass(frozen=True)
@@ -170,6 +172,10 @@ def make_result(*, K, gamma: float, closed_loop, certificate: Certificate, lower
     otherwise ``optimal`` or ``suboptimal`` by the gap (or by whether the target is met).
     """
     certified = K is not None and certificate.passed
+    if certified and lower_bound.value > gamma * (1 + 1e-9):
+        # a certified controller refutes the bound: the evidence was wrong, so no bound is claimed
+        lower_bound = LowerBound(0.0, "none", detail=f"contradicted: {lower_bound} exceeds the certified "
+                                                     f"norm {gamma:.10g}", evidence=lower_bound)
     target_below = gamma_target is not None and gamma_target < lower_bound.value
     if failure == INFEASIBLE or (target_below and not certified):
         status = INFEASIBLE
@@ -232,7 +238,7 @@ def synthesis_certificate(P_ss, g: GeneralizedPlant, K, norm: str, bound: float 
     """Certify a controller ``K`` for plant ``P_ss``.
 
     Checks: closed loop stable (pole margin > 0); the achieved norm (AB13DD / AB13BD) finite and,
-    when the method claims a ``bound``, ≤ ``bound (1 + rtol)``; for H∞, a 2000-point frequency sweep
+    when the method claims a ``bound``, ≤ ``bound (1 + rtol)``; for H∞, a 600-point frequency sweep
     never exceeds AB13DD's value; each pole region in ``regions`` (objects with
     ``contains(poles) -> (bool, detail)`` and a ``name``) holds for the closed-loop poles.
     """
@@ -261,17 +267,17 @@ def synthesis_certificate(P_ss, g: GeneralizedPlant, K, norm: str, bound: float 
         wmax = np.pi / cl.dt if is_discrete(cl) else None
         poles_abs = np.abs(np.linalg.eigvals(cl.A)) if cl.nstates else np.ones(1)
         if is_discrete(cl):
-            omega = np.linspace(0, wmax, 2000)
+            omega = np.linspace(0, wmax, _SWEEP_POINTS)
         else:
             lo, hi = max(poles_abs.min(initial=1.0) * 1e-3, 1e-8), max(poles_abs.max(initial=1.0) * 1e3, 1.0)
-            omega = np.r_[0.0, np.logspace(np.log10(lo), np.log10(hi), 1999)]
+            omega = np.r_[0.0, np.logspace(np.log10(lo), np.log10(hi), _SWEEP_POINTS - 1)]
         if np.isfinite(wpk):
             omega = np.r_[omega, wpk]
         # evaluated on the balanced realisation, as AB13DD is: the raw closed loop of a controller with
         # a pole at 10⁵ rad/s next to a weight pole at 10⁻³ loses six digits at low frequency
         grid_peak, _ = hinfnorm_grid(balance(cl)[0], omega)
         checks.append(Check("grid sweep <= AB13DD norm", grid_peak <= achieved * (1 + 1e-6) + 1e-12,
-                            value=grid_peak, bound=achieved, detail="2000-point σ̄ sweep"))
+                            value=grid_peak, bound=achieved, detail=f"{_SWEEP_POINTS}-point σ̄ sweep"))
     if regions:
         p = np.linalg.eigvals(cl.A) if cl.nstates else np.zeros(0, complex)
         for reg in regions:

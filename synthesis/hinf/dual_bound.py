@@ -1,7 +1,7 @@
 """A proven lower bound on the H∞ optimum from a dual-feasible point of the elimination LMIs.
 
-:func:`evaluate_dual` turns any candidate ``(Z1, Z2, W12)`` — the multipliers a solver returns with
-the primal, or the solution of :func:`dual_problem` — into a bound that holds in floating point:
+:func:`evaluate_dual` turns a candidate ``(Z1, Z2, W12)`` — the multipliers the solver returns with
+the primal — into a bound that holds in floating point:
 ``Z1``, ``Z2`` are projected onto the PSD cone and normalised to ``⟨Z1, G1⟩ + ⟨Z2, G2⟩ = 1``
 exactly, the diagonal blocks of ``W`` are *rebuilt* from them through the adjoint maps (so the
 equality constraints of the dual hold by construction, not to the solver's tolerance), the
@@ -9,24 +9,22 @@ coupling block ``W12`` is shrunk, if needed, until ``W ⪰ 0`` is verified by it
 eigenvalue, and weak duality (see :mod:`synthesis.hinf.elimination`) gives the bound, less a
 rounding allowance.
 
-A solver's multipliers sit on the boundary of the dual cone, where the rebuilt ``W`` is singular
-up to rounding; :func:`dual_problem` therefore asks for ``W ⪰ δ I`` — a margin that survives the
-rebuild — at the price of a bound lower by about ``δ (tr R + tr S)`` of an optimal primal point.
-Such a point exists when the primal optimal set is bounded (the optimum is attained); otherwise
-the margin problem is infeasible and no bound is claimed.
+A solver's multipliers sit on the boundary of the dual cone, where the rebuilt ``W`` can be
+singular up to rounding; then no bound is claimed.  That is the common case when the primal optimal
+set is unbounded (an infimum approached by growing ``R`` or ``S``): the dual then has no strictly
+feasible point at all, and a floating-point proof of its feasibility is out of reach (a dual with
+a margin ``W ⪰ δ I`` is then infeasible: on the COMPleib plants the solvers report exactly that).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
-from ..sdp import SolveRecord, solve_sdp
 from .elimination import EliminationLmi
 
-__all__ = ["DualPoint", "evaluate_dual", "dual_problem", "dual_lower_bound"]
+__all__ = ["DualPoint", "evaluate_dual"]
 
 _EPS = np.finfo(float).eps
 
@@ -85,36 +83,3 @@ def evaluate_dual(lmi: EliminationLmi, Z1: np.ndarray, Z2: np.ndarray, W12: np.n
     terms = [float(np.sum(Z[k] * lmi.constant(k))) for k in (0, 1)] + [-2 * theta * float(np.trace(W12))]
     allowance = 100 * sum(Zk.size for Zk in Z) * _EPS * sum(abs(t) for t in terms)
     return DualPoint(value=sum(terms) - allowance, min_eig_W=lmin, shrink=theta, allowance=allowance)
-
-
-def dual_problem(lmi: EliminationLmi, delta: float):
-    """The dual of the γ-minimisation with the margins ``W ⪰ δ I``, ``Z1, Z2 ⪰ δ I``: variables ``(Z1, Z2, W12)``;
-    returns ``(problem, (Z1, Z2, W12))``."""
-    k1, k2 = lmi.sizes()
-    n = lmi.n
-    Z1 = cp.Variable((k1, k1), symmetric=True, name="Z1")
-    Z2 = cp.Variable((k2, k2), symmetric=True, name="Z2")
-    W12 = cp.Variable((n, n), name="W12")
-    W = cp.bmat([[lmi.adjoint(0, Z1), W12], [W12.T, lmi.adjoint(1, Z2)]])
-    # the margin on Z as well: the returned Z is then PSD without a projection that would move W
-    cons = [(W + W.T) / 2 >> delta * np.eye(2 * n), Z1 >> delta * np.eye(k1), Z2 >> delta * np.eye(k2),
-            cp.trace(lmi.gamma_weight(0) @ Z1) + cp.trace(lmi.gamma_weight(1) @ Z2) == 1]
-    obj = cp.trace(lmi.constant(0) @ Z1) + cp.trace(lmi.constant(1) @ Z2) - 2 * cp.trace(W12)
-    return cp.Problem(cp.Maximize(obj), cons), (Z1, Z2, W12)
-
-
-def dual_lower_bound(lmi: EliminationLmi, solver=None, solver_opts=None,
-                     deltas=(1e-7, 1e-9)) -> tuple[DualPoint | None, list[SolveRecord]]:
-    """Solve :func:`dual_problem` for each margin in ``deltas`` (in the units of the normalised
-    problem) and return the best verified point, with the solve records."""
-    best, records = None, []
-    for delta in deltas:
-        prob, (Z1, Z2, W12) = dual_problem(lmi, delta)
-        rec = solve_sdp(prob, solver, solver_opts)
-        records.append(rec)
-        if not rec.has_point:
-            continue
-        pt = evaluate_dual(lmi, Z1.value, Z2.value, W12.value)
-        if pt is not None and (best is None or pt.value > best.value):
-            best = pt
-    return best, records

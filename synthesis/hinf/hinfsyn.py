@@ -38,7 +38,7 @@ def positive_option(name: str, value, allow_none: bool = False) -> None:
 
 def hinfsyn(P, nmeas: int, ncon: int, method: str = "lmi", *, solver=None, solver_opts: dict | None = None,
             gamma: float | None = None, gap_tol: float = 1e-4, gtol: float = 1e-9,
-            gamma_hint: tuple[float, float] | None = None) -> SynthesisResult:
+            gamma_hint: tuple[float, float] | None = None, discrete: str = "bilinear") -> SynthesisResult:
     """Full-order H∞-optimal output-feedback controller for the generalized plant ``P``.
 
     Parameters
@@ -68,6 +68,9 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "lmi", *, solver=None, solve
     gamma_hint : (lo, hi), optional
         A guess of the optimum's bracket (e.g. from the previous D-K iteration); it only speeds
         the search up, and is checked.
+    discrete : {"bilinear", "z"}
+        LMI method, discrete plants: the elimination LMIs on the bilinear image (exactly
+        norm-preserving; poles near ``z = 1`` map to small ``s``) or directly in ``z`` (GA94 §5).
 
     Returns
     -------
@@ -107,7 +110,8 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "lmi", *, solver=None, solve
         return static_synthesis(P_ss, g, "hinf", method, gap_tol=gap_tol, t0=t0, gamma=gamma, solver=solver,
                                 solver_opts=solver_opts)
     if method == "lmi":
-        return lmi_hinf(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol, t0=t0)
+        return lmi_hinf(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol, t0=t0,
+                        discrete=discrete)
     if method == "riccati":
         return riccati_hinf(P_ss, g, gtol=gtol, gap_tol=gap_tol, t0=t0, gamma=gamma, gamma_hint=gamma_hint)
     raise ValueError(f"unknown method {method!r}; use 'lmi' or 'riccati'")

@@ -32,9 +32,10 @@ from ..lti import GeneralizedPlant
 from ..normalize import DATA_SCALE, NormalizedPlant, normalize_plant
 from ..result import LowerBound, SynthesisResult, make_result
 from ..sdp import SolveRecord, solve_sdp
-from ..status import INFEASIBLE
+from ..status import INFEASIBLE, OPTIMAL
 from .dual_bound import DualPoint, evaluate_dual
 from .elimination import EliminationLmi, elimination_lmi
+from .reconstruct import controller_variables
 from ..candidates import LevelSearch, certify_normalized
 from .pointwise_bound import pointwise_parrott_bound
 from .riccati import riccati_bracket
@@ -44,6 +45,9 @@ __all__ = ["lmi_hinf", "LmiSetup", "EliminationSolve", "solve_elimination", "bal
 
 _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3)
 _REGULARISATION = 1e-3  # ε of the regularised plant that only sets the γ-normalisation
+# the full SGC LMI (size 2n + nw + nz, ~n² variables) is a fallback route only for small plants
+_SGC_MAX_ORDER = 12
+_SPLITS = (10.0, 0.1)
 
 
 @dataclass(frozen=True)
@@ -225,6 +229,58 @@ def _controller(nrm: NormalizedPlant, v: LmiVariables, P_ss, g, levels, extra, s
     return search, attempts, prob
 
 
+def centering_problem(lmi: EliminationLmi):
+    """``max t`` s.t. LMI1, LMI2 ⪰ t I, ``[[R, I], [I, S]] ⪰ t I``, ``R, S ⪯ cap I`` at ``γ = level``:
+    the point of the elimination LMIs deepest inside, at a fixed γ above the optimum (a DPP problem,
+    compiled once for all levels).  Returns ``(problem, R, S, level, cap)``."""
+    import cvxpy as cp
+
+    n = lmi.n
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    S = cp.Variable((n, n), symmetric=True, name="S")
+    level = cp.Parameter(nonneg=True, name="gamma_level")
+    cap = cp.Parameter(nonneg=True, name="cap")
+    t = cp.Variable(name="margin")
+    k1, k2 = lmi.sizes()
+    cons = [lmi.lmi(0, R, level) >> t * np.eye(k1), lmi.lmi(1, S, level) >> t * np.eye(k2),
+            cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> t * np.eye(2 * n),
+            R << cap * np.eye(n), S << cap * np.eye(n), t <= 1.0]
+    return cp.Problem(cp.Maximize(t), cons), R, S, level, cap
+
+
+def _controller_elimination(nrm: NormalizedPlant, lmi: EliminationLmi, P_ss, g, levels, solver, solver_opts,
+                            scale, target: float):
+    """Controllers from centred elimination solutions (:mod:`synthesis.hinf.reconstruct`), level by
+    level, the best certified kept.  Returns ``(search, attempts, problem)``."""
+    prob, R, S, lev, cap = centering_problem(lmi)
+    cap.value = 10.0 * scale
+    search, attempts = LevelSearch(target=target), []
+    for level in levels:
+        if search.done:
+            break
+        lev.value = float(level)
+        rec = solve_sdp(prob, solver, solver_opts, accurate=False)
+        margin = prob.variables()[-1].value if rec.has_point else None
+        entry = {"gamma": level * nrm.gamma_scale, "status": rec.status, "seconds": rec.seconds}
+        attempts.append(entry)
+        if not rec.has_point or R.value is None:
+            continue
+        vars_, rinfo = controller_variables(nrm.g, R.value, S.value, float(level), solver, solver_opts)
+        entry["margins"] = (rinfo.get("margin_y"), rinfo.get("margin_x"))
+        if vars_ is None:
+            entry["reconstruction"] = rinfo.get("reason", "decoupled LMIs failed")
+            continue
+        try:
+            Kn, kinfo = reconstruct_controller(nrm.g, *vars_)
+        except np.linalg.LinAlgError as exc:
+            entry["reconstruction"] = str(exc)
+            continue
+        cands = certify_normalized(nrm, Kn, P_ss, g, "hinf")
+        entry.update(kinfo, candidates=[(cd.label, cd.achieved, cd.passed) for cd in cands])
+        search.offer(cands, level * nrm.gamma_scale)
+    return search, attempts, prob
+
+
 def _finish(search, attempts, prob, common, info, v, setup, t0) -> SynthesisResult:
     info["controller_attempts"] = attempts
     seconds = time.perf_counter() - t0
@@ -240,21 +296,47 @@ def _finish(search, attempts, prob, common, info, v, setup, t0) -> SynthesisResu
 
 
 def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | None, gap_tol: float,
-             t0: float) -> SynthesisResult:
-    """H∞ synthesis by LMIs (see the module docstring)."""
+             t0: float, discrete: str = "bilinear") -> SynthesisResult:
+    """H∞ synthesis by LMIs (see the module docstring).  ``discrete``: for discrete plants, pose the
+    elimination LMIs on the bilinear image (``"bilinear"``) or directly in ``z`` (``"z"``; the
+    controller is still reconstructed in the bilinear coordinate, which shares the state
+    coordinates).
+
+    An answer that is not proven within ``gap_tol`` is tried again, for plants of order at most
+    ``_SGC_MAX_ORDER``, with the performance split ``s_w / s_z`` of the normalisation moved by
+    ``_SPLITS`` (the same problem; the solver's accuracy on the reconstruction differs by orders of
+    magnitude between splits); the best certified answer is kept.
+    """
+    if discrete not in ("bilinear", "z"):
+        raise ValueError(f"discrete must be 'bilinear' or 'z', got {discrete!r}")
     check_stabilizable_detectable(g)
-    bilinear = g.dt > 0
-    nrm0 = normalize_plant(g, bilinear=bilinear, orthonormal=False)
-    regular = _is_regular(g, nrm0.g, bilinear)
+    nrm0 = normalize_plant(g, bilinear=g.dt > 0, orthonormal=False)
+    regular = _is_regular(g, nrm0.g, g.dt > 0)
     c, bracket = _gamma_scale(g, regular)
-    nrm1 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c)
-    info: dict = {"regular": regular, "gamma_scale": c, "passes": []}
+    best, tries = None, []
+    for split in (1.0,) + (_SPLITS if g.nx <= _SGC_MAX_ORDER else ()):
+        res = _lmi_hinf_split(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol,
+                              t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, split=split)
+        tries.append({"split": split, "gamma": res.gamma, "status": res.status})
+        res.info["splits"] = tries
+        if best is None or (res.certificate.passed and (not best.certificate.passed or res.gamma < best.gamma)):
+            best = res
+        if best.status == OPTIMAL or best.status == INFEASIBLE:
+            break
+    return best
+
+
+def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, gap_tol, t0, discrete, regular, c,
+                    bracket, split) -> SynthesisResult:
+    bilinear = g.dt > 0 and discrete == "bilinear"
+    nrm1 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c, split=split)
+    info: dict = {"regular": regular, "gamma_scale": c, "split": split, "passes": []}
     first = solve_elimination(nrm1.g, solver, solver_opts)
     info["passes"].append({"gamma": first.gamma * c, "record": first.record})
     best_pass, nrm = first, nrm1
     T = balancing_transform(first.R, first.S) if first.R is not None else None
     if T is not None:
-        nrm2 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c, T=nrm1.T @ T)
+        nrm2 = nrm1.transformed(T)
         second = solve_elimination(nrm2.g, solver, solver_opts)
         info["passes"].append({"gamma": second.gamma * c, "record": second.record, "cond_T": float(np.linalg.cond(T))})
         if second.record.has_point and (not first.record.has_point or second.gamma <= first.gamma * (1 + 1e-9)):
@@ -262,6 +344,9 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     dual = evaluate_dual(best_pass.lmi, best_pass.Z1, best_pass.Z2, best_pass.W12) if best_pass.record.has_point else None
     lb = _lower_bound(bracket, dual, pointwise_parrott_bound(nrm.g), c)
     info["gamma_elimination"] = best_pass.gamma * c
+    info["discrete_form"] = ("bilinear" if bilinear else "z") if g.dt > 0 else None
+    if g.dt > 0 and not bilinear:  # the SGC stage in the bilinear coordinate, same states
+        nrm = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=c, T=nrm.T, split=split)
     v = lmi_variables(nrm.g, bilinear_alpha=nrm.bilinear_alpha)
     common = dict(lower_bound=lb, method="lmi", norm="hinf", gap_tol=gap_tol, gamma_target=gamma)
     setup = LmiSetup(P_ss, g, nrm, v, solver, solver_opts, gap_tol, lb, info)
@@ -278,8 +363,19 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     levels = [base * (1 + b) for b in _BACKOFFS] if gamma is None else [gamma / c]
     scale = max(1.0, float(np.max(np.abs(best_pass.R))), float(np.max(np.abs(best_pass.S)))) \
         if best_pass.R is not None else 1e3
-    search, attempts, prob = _controller(nrm, v, P_ss, g, levels, (), solver, solver_opts, scale, (),
-                                         target=lb.value * (1 + 0.1 * gap_tol))
+    target = lb.value * (1 + 0.1 * gap_tol)
+    lmi_c = best_pass.lmi if bilinear or g.dt == 0 else elimination_lmi(nrm.g)
+    search, attempts, prob = _controller_elimination(nrm, lmi_c, P_ss, g, levels, solver, solver_opts, scale,
+                                                     target)
+    if (search.best is None or not search.best.passed) and nrm.g.nx <= _SGC_MAX_ORDER:
+        # the SGC LMI at the same levels as a second route (small plants: cheap, and it needs no
+        # strictly feasible elimination point)
+        search2, attempts2, prob2 = _controller(nrm, v, P_ss, g, levels, (), solver, solver_opts, scale, (),
+                                                target=target)
+        attempts += attempts2
+        if search2.best is not None and (search.best is None or (search2.best.passed and
+                                                                  (not search.best.passed or search2.best.achieved < search.best.achieved))):
+            search, prob = search2, prob2
     return _finish(search, attempts, prob, common, info, v, setup, t0)
 
 

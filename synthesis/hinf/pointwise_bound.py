@@ -32,7 +32,10 @@ def _complement(M: np.ndarray) -> np.ndarray:
 
 
 def pointwise_parrott(g: GeneralizedPlant, omega) -> np.ndarray:
-    """``max(σ̄(U⊥ᴴ P11), σ̄(P11 V⊥))`` at each frequency of ``omega`` (rad/s, the plant's domain)."""
+    """``max(σ̄(U⊥ᴴ P11), σ̄(P11 V⊥))`` at each frequency of ``omega`` (rad/s, the plant's domain),
+    less its rounding error: the projection cancels the parts of ``P11`` that ``P12``, ``P21`` can
+    reach, which near a pole of the plant are large — the error ``10³ ε ‖P(ω)‖`` is subtracted, so
+    a value is a bound also where it is computed from large numbers.  Never negative."""
     om = np.atleast_1d(np.asarray(omega, float))
     G = freqresp(g.ss(), om)
     nz, nw = g.nz, g.nw
@@ -42,7 +45,8 @@ def pointwise_parrott(g: GeneralizedPlant, omega) -> np.ndarray:
         Uc, Vc = _complement(P12), _complement(P21.conj().T)
         a = np.linalg.norm(Uc.conj().T @ P11, 2) if Uc.shape[1] else 0.0
         b = np.linalg.norm(P11 @ Vc, 2) if Vc.shape[1] else 0.0
-        out[k] = max(a, b)
+        err = 1e3 * _EPS * float(np.linalg.norm(G[k], 2))
+        out[k] = max(max(a, b) - err, 0.0)
     return out
 
 

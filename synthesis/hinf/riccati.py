@@ -165,7 +165,8 @@ def riccati_hinf(P_ss, g: GeneralizedPlant, *, gtol: float, gap_tol: float, t0: 
     levels = [hi * (1 + b) for b in (max(10 * gtol, 1e-7), 3e-7, 1e-6, 3e-6, 1e-5, 1e-4, 1e-3)]
     if gamma is not None:  # a requested γ: its central controller, or near-optimal ones below it
         levels = [lv for lv in levels if lv < gamma / c] + [max(gamma / c, hi)]
-    search, attempts = LevelSearch(target=lb.value * (1 + 0.1 * gap_tol)), []
+    # the bracket is tight (gtol): aim the controller at it, so that the answer does not depend on units
+    search, attempts = LevelSearch(target=lb.value * (1 + max(10 * gtol, 3e-7))), []
     for gam_c in levels:
         Kn = central_controller(nrm.g, gam_c)
         if Kn is None:

@@ -13,9 +13,12 @@ Theorem 17.1 — the general case of Glover & Doyle 1988):
       ``D•1 = [D11; D21]``, ``R̃ = D•1D•1ᵀ − diag(γ²I, 0)``;
 (iv)  ρ(X∞ Y∞) < γ².
 
-The Riccati equations are solved by SLICOT SB02OD (extended-pencil method, which takes the
-indefinite ``R``).  A failed test records which condition failed, by how much, and the lower
-bound on the optimum it proves (``bound``):
+The Riccati equations are solved by extended-pencil methods (SciPy's balanced solver and SLICOT
+SB02OD, both of which take the indefinite ``R``), and each solution's residual is kept as its
+accuracy.  A condition judged
+with an error above 10⁻⁶ is undecided and counts as a failure that proves nothing.  A failed
+test records which condition failed, by how much, and the lower bound on the optimum it proves
+(``bound``):
 
 * (i), and (ii)/(iii) failing because the Hamiltonian has an eigenvalue ``jω₀`` on the imaginary
   axis, are proven by a frequency evaluation: at any ω, every stabilising controller gives
@@ -32,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 import slycot
 
 from ..lti import GeneralizedPlant
@@ -40,6 +44,8 @@ from .pointwise_bound import pointwise_parrott
 __all__ = ["RiccatiTest", "riccati_test", "parrott_bound"]
 
 _EPS = np.finfo(float).eps
+# a condition judged with a larger error is undecided: neither a pass nor a proven failure
+_MAX_ERROR = 1e-6
 
 
 @dataclass(frozen=True)
@@ -113,7 +119,7 @@ def _axis_evidence(g: GeneralizedPlant, A, B, Q, R, S) -> tuple[float, str]:
 
 def _relative_residual(A, B, Q, R, S, X) -> float:
     """``‖AᵀX + XA − (XB + S)R⁻¹(BᵀX + Sᵀ) + Q‖ / (sum of the terms' norms)``: how exactly the
-    computed ``X`` solves its equation (rcond alone does not say it)."""
+    computed ``X`` solves its equation."""
     K = np.linalg.solve(R, B.T @ X + S.T)
     T1, T2 = A.T @ X, (X @ B + S) @ K
     res = T1 + T1.T - T2 + Q
@@ -122,20 +128,38 @@ def _relative_residual(A, B, Q, R, S, X) -> float:
 
 
 def _riccati(A, B, Q, R, S):
-    """Stabilising solution of ``AᵀX + XA − (XB + S) R⁻¹ (BᵀX + Sᵀ) + Q = 0`` by SB02OD:
-    ``(X, rcond, "")``, or ``(None, nan, reason)`` when the Hamiltonian has no stable n-dimensional
-    deflating subspace (an eigenvalue on the imaginary axis)."""
+    """Stabilising solution of ``AᵀX + XA − (XB + S) R⁻¹ (BᵀX + Sᵀ) + Q = 0``: ``(X, residual, "")``
+    or ``(None, nan, reason)`` when none exists (an eigenvalue of the Hamiltonian on the axis).
+
+    Two extended-pencil solvers, the more exact one kept: SciPy's, with symplectic balancing (where
+    the solution blows up near γ_opt it keeps the relative residual at 10⁻⁵ where SLICOT SB02OD,
+    which does not balance, ends at 10⁻¹), and SB02OD (which accepts spectra spread over six decades
+    that SciPy's symmetry check rejects as "too close to the axis").  A solution counts only if its
+    closed loop is stable."""
     n, m = B.shape
+    sols, reasons = [], []
     try:
-        X, rcond, w, _, _ = slycot.sb02od(n, m, A, B, Q, R, "C", L=S)
+        sols.append(sla.solve_continuous_are(A, B, Q, R, s=S))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        reasons.append(f"SciPy: {exc}")
+    try:
+        sols.append(slycot.sb02od(n, m, A, B, Q, R, "C", L=S)[0])
     except slycot.exceptions.SlycotArithmeticError as exc:
-        return None, np.nan, f"SB02OD info {getattr(exc, 'info', '?')}"
-    w = np.asarray(w)[:n]
-    scale = max(float(np.max(np.abs(w))), 1e-300)
-    margin = float(-np.max(w.real)) / scale
-    if margin <= 1e3 * n * _EPS:  # SB02OD counted n "stable" eigenvalues, one of them on the axis
-        return None, np.nan, f"closed-loop eigenvalue {margin:.2e}·|λ| from the imaginary axis"
-    return (X + X.T) / 2, float(rcond), ""
+        reasons.append(f"SB02OD info {getattr(exc, 'info', '?')}")
+    best = None
+    for X in sols:
+        X = (X + X.T) / 2
+        F = np.linalg.solve(R, B.T @ X + S.T)
+        w = np.linalg.eigvals(A - B @ F)
+        if np.max(w.real) >= -1e3 * n * _EPS * max(float(np.max(np.abs(w))), 1.0):
+            reasons.append("closed loop not stable")
+            continue
+        res = _relative_residual(A, B, Q, R, S, X)
+        if best is None or res < best[1]:
+            best = (X, res)
+    if best is None:
+        return None, np.nan, "no stabilising solution (" + "; ".join(reasons) + ")"
+    return best[0], best[1], ""
 
 
 def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = None) -> RiccatiTest:
@@ -167,22 +191,24 @@ def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = N
     if Y is None:
         v, detail = _axis_evidence(g, g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T)
         return RiccatiTest(gam, False, "Y exists", v, 0.0, v, f"{why}; {detail}", X=X)
-    resid = {"X >= 0": _relative_residual(g.A, B, g.C1.T @ g.C1, R, g.C1.T @ D1, X),
-             "Y >= 0": _relative_residual(g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T, Y)}
-    for name, M, rc in (("X >= 0", X, rx), ("Y >= 0", Y, ry)):
+    resid = {"X >= 0": rx, "Y >= 0": ry}
+    for name, M in (("X >= 0", X), ("Y >= 0", Y)):
         # X∞(γ) grows monotonically as γ decreases and turns indefinite only by passing through
         # infinity: a genuine failure has λmin of the order of ‖X‖, a PSD-singular X shows rounding.
         # The data are normalised to unit scale, so ‖X‖ is judged against 1 when X is ~ 0; the
-        # error of X is its relative residual amplified by the conditioning of its equation.
+        # error of X is taken as a hundred times its relative residual.
         nrm = max(float(np.linalg.norm(M, 2)), 1.0)
         lmin = float(np.linalg.eigvalsh(M)[0]) / nrm
-        err = max(np.sqrt(_EPS), 10 * n * _EPS / max(rc, _EPS), resid[name] / max(rc, _EPS))
+        err = max(np.sqrt(_EPS), 100 * (10 * n * _EPS + resid[name]))
         if lmin < -err:
             return RiccatiTest(gam, False, name, lmin, err, gam if -lmin > 100 * err else 0.0,
-                               f"λmin = {lmin:.3e}·‖{name[0]}‖ (rcond {rc:.1e})", X, Y)
+                               f"λmin = {lmin:.3e}·‖{name[0]}‖ (error {err:.1e})", X, Y)
+        if err > _MAX_ERROR:
+            return RiccatiTest(gam, False, name, lmin, err, 0.0,
+                               f"{name[0]} too inaccurate to decide (error {err:.1e})", X, Y)
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) / gam**2
-    err = (10 * n * _EPS + resid["X >= 0"]) / max(rx, _EPS) + (10 * n * _EPS + resid["Y >= 0"]) / max(ry, _EPS)
-    if rho >= 1:
+    err = 100 * (20 * n * _EPS + resid["X >= 0"] + resid["Y >= 0"])
+    if rho >= 1 - min(err, _MAX_ERROR) or err > _MAX_ERROR:
         return RiccatiTest(gam, False, "rho(XY) < gamma^2", rho, err, gam if rho - 1 > 100 * err else 0.0,
-                           f"ρ(XY)/γ² = {rho:.12g}", X, Y)
-    return RiccatiTest(gam, True, "", rho, err, 0.0, f"ρ(XY)/γ² = {rho:.6g}, rcond X {rx:.1e}, Y {ry:.1e}", X, Y)
+                           f"ρ(XY)/γ² = {rho:.12g} (error {err:.1e})", X, Y)
+    return RiccatiTest(gam, True, "", rho, err, 0.0, f"ρ(XY)/γ² = {rho:.6g} (error {err:.1e})", X, Y)
