@@ -1,0 +1,233 @@
+"""Robust performance margin of an uncertain system (MATLAB ``robgain``), certified over all frequencies.
+
+For a gain level ``γ``, the margin is the largest uncertainty size ``k`` (a multiple of the
+modelled one) for which every member keeps ``‖F_u(H, Δ̄)‖∞ < γ``.  With the performance block
+appended (:func:`uncertainty.analysis.wcgain.performance_structure`) and ``R_k`` scaling ``H``'s
+rows ``z`` by ``k`` and ``y`` by ``1/γ``, the main-loop theorem gives: performance holds at size
+``k`` iff ``μ(R_k H(jω)) < 1`` for all ω, and ``μ(R_k H)`` grows with ``k``.  So
+
+* per frequency, ``k(ω)`` is bisected (in log, vectorised over frequencies) on the μ upper bound;
+  the lower bound ``k* = min k(ω) / (1 + rtol)`` is proven on all of ``[0, ∞)`` by constant
+  scalings on intervals (:mod:`uncertainty.analysis.cover`), lowered where a frequency between
+  the grid points needs it;
+* the upper bound is the size of an explicit perturbation: at the frequencies of smallest
+  ``k(ω)``, the smallest ``k`` with a μ lower bound ``≥ 1`` gives ``Δ`` with
+  ``det(I − R_k H Δ) = 0``; its uncertainty part, times ``k``, is a perturbation of normalised
+  size ``≤ k`` whose member has gain ``≥ γ`` at that frequency (returned as element values and
+  re-checked by the member's H∞ norm).
+
+A margin above 1 means the gain stays below ``γ`` for the modelled uncertainty.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from synthesis.certificate import Certificate, Check
+from synthesis.lti import ss_data, stability_margin
+from synthesis.mu import mu_bounds
+from synthesis.norms import hinfnorm
+
+from ..uss.system import UncertainSystem
+from .cover import cover
+from .frequency import around_peaks, continuous_image, starting_grid
+from .perturbation import named_values
+from .pointwise import complexified, mu_method, point_bounds
+from .wcgain import performance_structure
+
+__all__ = ["RobustPerformance", "robgain"]
+
+
+@dataclass(frozen=True)
+class RobustPerformance:
+    """Result of :func:`robgain` (MATLAB's ``perfmarg`` and ``wcu``).
+
+    ``lower`` (proven) ≤ performance margin ≤ ``upper`` (the normalised size of ``worst``);
+    ``gamma``: the gain level; ``critical_frequency`` (rad/s) where ``worst`` acts; ``worst``:
+    ``{name: value}`` (possibly outside the modelled ranges when ``upper > 1``); ``worst_system``:
+    its member, of H∞ norm ``worst_gain ≥ γ``; ``omega``/``margin_points``: per-frequency
+    ``k(ω)`` lower bounds; ``intervals``: the certified frequency intervals.
+    """
+
+    lower: float
+    upper: float
+    gamma: float
+    critical_frequency: float
+    worst: dict
+    worst_system: control.StateSpace | None
+    worst_gain: float
+    omega: np.ndarray
+    margin_points: np.ndarray
+    intervals: np.ndarray
+    names: tuple
+    certificate: Certificate
+    seconds: float
+    info: dict = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        return (f"performance margin for gain {self.gamma:.6g} in [{self.lower:.6g}, {self.upper:.6g}]; "
+                f"critical frequency {self.critical_frequency:.6g} rad/s\n{self.certificate}")
+
+
+def _rows(Mf: np.ndarray, nc: int, k, gamma: float) -> np.ndarray:
+    """``R_k M``: rows of ``z`` (the first ``nc``) times ``k``, rows of ``y`` divided by ``γ``."""
+    k = np.broadcast_to(np.asarray(k, float), (Mf.shape[0],))
+    out = Mf.copy()
+    out[:, :nc] *= k[:, None, None]
+    out[:, nc:] /= gamma
+    return out
+
+
+def _scaled_system(sys, nc: int, k: float, gamma: float) -> control.StateSpace:
+    A, B, C, D = ss_data(sys)
+    C, D = C.copy(), D.copy()
+    C[:nc] *= k
+    D[:nc] *= k
+    C[nc:] /= gamma
+    D[nc:] /= gamma
+    return control.ss(A, B, C, D)
+
+
+def _bisect(Mf, bs, nc, gamma, test, rtol, k0=1.0):
+    """Per frequency the largest ``k`` with ``test(μ(R_k M)) `` true (bracketed from ``k0`` by
+    doubling / halving within [1e-8, 1e8], then bisected in log to ``rtol``); ``inf`` where it
+    holds at 1e8.  ``test`` maps a batch of matrices to booleans."""
+    n = Mf.shape[0]
+    lo = np.zeros(n)
+    hi = np.full(n, np.inf)
+    k = np.full(n, float(k0))
+    for _ in range(60):
+        act = np.flatnonzero(~(np.isfinite(hi) & (lo > 0)) & (k > 1e-8) & (k < 1e8))
+        if act.size == 0:
+            break
+        good = test(_rows(Mf[act], nc, k[act], gamma))
+        lo[act[good]] = k[act[good]]
+        hi[act[~good]] = k[act[~good]]
+        k[act] = np.where(good, k[act] * 4.0, k[act] / 4.0)
+        k[act] = np.where(np.isfinite(hi[act]) & (lo[act] > 0), np.sqrt(np.maximum(lo[act], 1e-300) * hi[act]), k[act])
+    lo = np.where(k >= 1e8, np.inf, lo)
+    for _ in range(80):
+        act = np.flatnonzero(np.isfinite(hi) & (lo > 0) & (hi / np.maximum(lo, 1e-300) > 1 + rtol))
+        if act.size == 0:
+            break
+        mid = np.sqrt(lo[act] * hi[act])
+        good = test(_rows(Mf[act], nc, mid, gamma))
+        lo[act[good]] = mid[good]
+        hi[act[~good]] = mid[~good]
+    return lo, hi
+
+
+def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=None, rng=None,
+            max_points: int = 400) -> RobustPerformance:
+    """Robust performance margin of ``usys`` for the gain level ``gamma`` (module docstring).
+
+    Returns :class:`RobustPerformance`.  Raises ``ValueError`` for a non-positive ``gamma``,
+    ``TypeError`` for a non-uncertain input.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(usys, UncertainSystem):
+        raise TypeError(f"robgain needs an UncertainSystem, got {type(usys).__name__}")
+    gamma = float(gamma)
+    if not (np.isfinite(gamma) and gamma > 0):
+        raise ValueError(f"gamma must be a positive finite gain level, got {gamma!r}")
+    P, bs, names = usys.lft()
+    ny, nu = usys.shape
+    bsp = performance_structure(bs, ny, nu)
+    nr, nc = bs.n_rows, bs.n_cols
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(0 if rng is None else rng)
+    margin = stability_margin(P) if P.nstates else np.inf
+    nominal_gain = hinfnorm(usys.nominal)[0] if margin > 0 else np.inf
+    if not margin > 0 or usys.hidden_modes or nominal_gain >= gamma:
+        why = "nominal system unstable" if not nominal_gain < np.inf else f"nominal gain {nominal_gain:.6g} >= γ"
+        cert = Certificate((Check("nominal gain below γ", False, nominal_gain, gamma, why),))
+        return RobustPerformance(0.0, 0.0, gamma, np.nan, {}, usys.nominal, nominal_gain, np.zeros(0), np.zeros(0),
+                                 np.zeros((0, 2)), names, cert, time.perf_counter() - t0)
+    img = continuous_image(P)
+    method = mu_method(bsp)
+    up_test = lambda X: mu_bounds(X, bsp, method=method, lower=False).upper < 1.0
+    store: dict = {}
+
+    def bisect(wc):
+        wc = np.asarray(wc, float)
+        lo, _ = _bisect(img.response(wc), bsp, nc, gamma, up_test, rtol / 10)
+        for w, v in zip(wc, lo):
+            store[float(w)] = float(v)
+
+    bisect(starting_grid(img, omega))
+    for _ in range(2):
+        wc = np.array(sorted(store))
+        new = around_peaks(wc, -np.log(np.maximum([store[w] for w in wc], 1e-300)))
+        if new.size:
+            bisect(new)
+    cbsp = complexified(bsp) if bsp.has_real else None
+
+    def attempt(k):
+        Ms = _scaled_system(img.sys, nc, k, gamma)
+        resp = continuous_image(Ms).response
+
+        def evaluate(w):
+            w = np.asarray(w, float)
+            pb = point_bounds(resp(w), bsp, rng=gen, lower=False)
+            return {float(x): (float(pb.upper[i]), pb.scalings[i]) for i, x in enumerate(w)}
+
+        points = evaluate(np.array(sorted(store)))
+        for _ in range(20):
+            res = cover(Ms, resp, 1.0, points, evaluate, max_points=max_points)
+            if res.covered:
+                return True, res.intervals, res.exceeded
+            if res.stuck.size and cbsp is not None:
+                pc = point_bounds(resp(res.stuck), cbsp, rng=gen, lower=False)
+                for i, x in enumerate(res.stuck):
+                    points[float(x)] = (float(pc.upper[i]), pc.scalings[i])
+                if np.all(pc.upper < 1.0):
+                    continue
+            return False, res.intervals, res.exceeded
+        return False, np.zeros((0, 2)), np.zeros(0)
+
+    k = min(store.values()) / (1 + rtol)
+    covered, intervals = False, np.zeros((0, 2))
+    for _ in range(10):
+        if not np.isfinite(k):
+            break
+        ok, iv, exceeded = attempt(k)
+        if ok:
+            covered, intervals = True, iv
+            break
+        if exceeded.size:
+            bisect(exceeded)
+        k = min(k / (1 + 10 * rtol), min(store.values()) / (1 + rtol))
+    lower = float(k) if covered else 0.0
+
+    # the perturbation behind the upper bound: smallest k with a μ lower bound ≥ 1
+    wc = np.array(sorted(store))
+    top = wc[np.argsort([store[w] for w in wc])[:4]]
+    Mt = img.response(top)
+    low_test = lambda X: mu_bounds(X, bsp, method=method, lower=True, rng=gen).lower < 1.0
+    _, k_up = _bisect(Mt, bsp, nc, gamma, low_test, rtol / 10, k0=max(lower, 1e-6))
+    j = int(np.argmin(k_up))
+    upper, worst, member, worst_gain, w_c = np.inf, {}, None, np.nan, np.nan
+    checks = [Check("nominal gain below γ", True, nominal_gain, gamma),
+              Check("μ(R_k H) < 1 proven on [0, ∞) at k = lower", covered, lower, np.nan,
+                    f"{len(intervals)} certified interval(s)")]
+    if np.isfinite(k_up[j]):
+        kk = float(k_up[j])
+        mb = mu_bounds(_rows(Mt[j:j + 1], nc, kk, gamma), bsp, method=method, lower=True, rng=gen)
+        Du = kk * mb.Delta[0][:nr, :nc]
+        upper = float(np.linalg.norm(Du, 2))
+        w_c = float(img.to_own(top[j]))
+        worst, realisable = named_values(usys.elements, names, bs, Du, w_c, usys.dt)
+        if realisable and not any(isinstance(v, complex) for v in worst.values()):
+            member = usys.usubs(worst)
+            worst_gain = hinfnorm(member)[0]
+            checks.append(Check("worst member's gain reaches γ (AB13DD)", worst_gain >= gamma * (1 - 1e-6),
+                                worst_gain, gamma))
+    checks.append(Check("lower ≤ upper", lower <= upper * (1 + 1e-9), lower, upper))
+    return RobustPerformance(
+        lower=lower, upper=upper, gamma=gamma, critical_frequency=w_c, worst=worst, worst_system=member,
+        worst_gain=float(worst_gain), omega=img.to_own(wc), margin_points=np.array([store[w] for w in wc]),
+        intervals=img.to_own(intervals) if intervals.size else intervals, names=names,
+        certificate=Certificate(tuple(checks)), seconds=time.perf_counter() - t0)

@@ -1,0 +1,166 @@
+"""Robust stability margin of an uncertain system (MATLAB ``robstab``), certified over all frequencies.
+
+With the LFT ``F_u(H, Δ̄)`` of :meth:`uncertainty.uss.UncertainSystem.lft` (normalised, nominal
+at ``Δ̄ = 0``), the system is stable for every structured ``Δ̄`` with ``σ̄(Δ̄) < k`` iff ``H`` is
+stable and ``μ_Δ(H11(jω)) ≤ 1/k`` for all ``ω ∈ [0, ∞]`` (the main-loop theorem; ``ω = ∞`` is
+well-posedness).  So the stability margin is ``k_max = 1 / sup_ω μ(H11(jω))``:
+
+* lower bound ``1/μ̄``: ``μ̄`` is a level proven on the whole axis by constant scalings on
+  frequency intervals (:mod:`uncertainty.analysis.cover`), refined where the grid left gaps;
+* upper bound ``1/μ_``: ``μ_`` comes with an explicit destabilising perturbation — the μ lower
+  bound's structured ``Δ̄`` at the critical frequency (refined around the peaks), and for purely
+  real uncertainty also a search along rays ``t·d`` in parameter space for the first ``t`` at which
+  a closed-loop pole reaches the stability boundary (exact at the real-μ discontinuities a grid
+  cannot see).  The perturbation is returned as element values (:mod:`.perturbation`) and
+  substituted back: its member has a pole at ``jω_c`` (checked from the poles).
+
+A margin ``k > 1`` means robustly stable for the modelled uncertainty; ``k < 1`` that a
+perturbation of ``k`` times the modelled size destabilises.  For an asymmetric ureal range the
+margin is in normalised units (``δ ∈ [−k, k]`` maps to ``[p(−k), p(k)]``, see
+:class:`uncertainty.uss.UReal`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import partial
+
+import control
+import numpy as np
+
+from synthesis.certificate import Certificate, Check
+from synthesis.lti import is_discrete, poles, ss_data, stability_margin
+from synthesis.mu import BlockStructure
+
+from ..uss.elements import UComplex
+from ..uss.system import UncertainSystem
+from .frequency import continuous_image
+from .peak import MuPeak, mu_peak
+from .perturbation import boundary_distance, named_values
+from .rays import real_ray_search
+
+__all__ = ["RobustStability", "robstab"]
+
+
+def _ray_lower_bound(P, bs, rng, grid_upper: float, grid_lower: float):
+    """``(μ_lower, ω, Δ)`` from :func:`real_ray_search`: no crossing is expected below half the
+    grid's destabilising size ``1/(2·grid_upper)``; the bracket's top is the grid's destabilising
+    size, or a generous multiple when the grid saw none."""
+    t_lo = 0.5 / grid_upper if grid_upper > 0 else 0.0
+    t_hi = 1.0 / grid_lower if grid_lower > 0 else (100.0 / grid_upper if grid_upper > 0 else 1e6)
+    ray = real_ray_search(P, bs, bs.n_rows, bs.n_cols, t_hi, rng, t_min=t_lo)
+    return None if ray is None else (1.0 / ray[0], ray[1], ray[2])
+
+
+@dataclass(frozen=True)
+class RobustStability:
+    """Result of :func:`robstab` (MATLAB's ``stabmarg`` and ``wcu``).
+
+    ``lower`` / ``upper``: bounds on the stability margin ``k_max`` (normalised units: stable for
+    every perturbation smaller than ``lower`` times the modelled size; ``upper`` is the size of
+    ``destabilizing``); ``critical_frequency`` (rad/s) where ``destabilizing`` acts (``inf``: the
+    loop becomes ill-posed); ``destabilizing``: ``{name: value}`` in the elements' units (float
+    for a ureal, complex for a ucomplex, a stable ``StateSpace`` for an ultidyn);
+    ``destabilized``: the member at those values (``None`` if complex), with a pole at
+    ``jω_c``; ``robustly_stable``: True (``lower > 1``), False (``upper ≤ 1`` or nominally
+    unstable), None (inconclusive); ``mu``: the :class:`MuPeak` of ``H11``.
+    """
+
+    lower: float
+    upper: float
+    critical_frequency: float
+    destabilizing: dict
+    destabilized: control.StateSpace | None
+    robustly_stable: bool | None
+    nominally_stable: bool
+    mu: MuPeak | None
+    names: tuple
+    blocks: BlockStructure | None
+    certificate: Certificate
+    seconds: float
+    info: dict = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        verdict = {True: "robustly stable", False: "NOT robustly stable", None: "inconclusive"}[self.robustly_stable]
+        return (f"stability margin in [{self.lower:.6g}, {self.upper:.6g}] ({verdict}); critical frequency "
+                f"{self.critical_frequency:.6g} rad/s\n{self.certificate}")
+
+
+def robstab(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, max_points: int = 400) -> RobustStability:
+    """Robust stability margin of ``usys`` with a certified lower bound and a destabilising
+    perturbation for the upper bound (module docstring).
+
+    Parameters
+    ----------
+    usys : UncertainSystem
+        Any uncertain system (typically a closed loop); its elements define the perturbation set.
+    rtol : float
+        Relative slack of the certified μ level over the largest bound found (the gap between
+        the reported bounds is at least this).
+    omega : array, optional
+        Extra frequencies (rad/s) to include; never needed for soundness.
+    rng : seed or numpy.random.Generator
+        For the μ lower-bound iterations and the parameter-space search (default seed 0).
+
+    Returns :class:`RobustStability`.  Raises ``TypeError`` for a non-uncertain input and
+    ``ValueError`` (from ``lft``) for a system without uncertain elements.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(usys, UncertainSystem):
+        raise TypeError(f"robstab needs an UncertainSystem, got {type(usys).__name__}")
+    P, bs, names = usys.lft()
+    elements = usys.elements
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(0 if rng is None else rng)
+    disc = is_discrete(P)
+    nominal_values = {n: (np.zeros(e.shape) if hasattr(e, "bound") else e.nominal) for n, e in elements.items()}
+    margin = stability_margin(P) if P.nstates else np.inf
+    hidden = np.asarray(usys.hidden_modes, complex)
+    if not margin > 0 or hidden.size:
+        p = np.r_[poles(P), hidden]
+        bad = p[np.abs(p) >= 1] if disc else p[p.real >= 0]
+        w = float(np.abs(np.angle(bad[0])) / P.dt if disc else abs(bad[0].imag)) if bad.size else 0.0
+        cert = Certificate((Check("nominal system stable", False, margin, 0.0,
+                                  f"unstable nominal poles {np.array2string(bad[:6], precision=4)}"
+                                  + (" (hidden by a cancellation)" if hidden.size else "")),))
+        return RobustStability(0.0, 0.0, w, nominal_values, usys.nominal, False, False, None, names, bs, cert,
+                               time.perf_counter() - t0)
+    nr, nc = bs.n_rows, bs.n_cols
+    A, B, C, D = ss_data(P)
+    M = control.ss(A, B[:, :nr], C[:nc], D[:nc, :nr], usys.dt)
+    search = partial(_ray_lower_bound, P, bs, gen) if all(b.kind == "real" for b in bs) else None
+    pk = mu_peak(M, bs, rtol=rtol, omega=omega, rng=gen, max_points=max_points, lower_search=search)
+    lower = 1.0 / pk.upper if pk.upper > 0 else np.inf
+    upper = 1.0 / pk.lower if pk.lower > 0 else np.inf
+    checks = [Check("nominal system stable", True, margin, 0.0, "pole margin of the whole LFT"),
+              Check("μ upper bound proven on [0, ∞)", pk.covered, pk.upper, np.nan,
+                    f"{len(pk.intervals)} certified frequency interval(s), {pk.omega.size} frequencies"),
+              Check("per-frequency μ certificates", pk.points_certified),
+              Check("lower ≤ upper", pk.lower <= pk.upper * (1 + 1e-9), pk.lower, pk.upper)]
+    destab, member = {}, None
+    if pk.lower > 0:
+        w = pk.omega_critical
+        destab, realisable = named_values(elements, names, bs, pk.Delta, w, usys.dt)
+        if np.isfinite(w):
+            Mw = continuous_image(M).response(continuous_image(M).to_image([w]))[0]
+            smin = float(np.linalg.svd(np.eye(nc) - Mw @ pk.Delta, compute_uv=False)[-1])
+            scale = 1 + np.linalg.norm(Mw, 2) * np.linalg.norm(pk.Delta, 2)
+            checks.append(Check("destabilizing Δ: I − H11(jω)Δ singular", smin / scale <= 1e-6, smin / scale, 1e-6))
+        size = float(np.linalg.norm(pk.Delta, 2))
+        checks.append(Check("destabilizing Δ has size 1/μ_lower", abs(size * pk.lower - 1) <= 1e-6,
+                            size, 1.0 / pk.lower))
+        if realisable and not any(isinstance(elements[n], UComplex) and isinstance(v, complex)
+                                  for n, v in destab.items()):
+            try:
+                member = usys.usubs(destab)
+            except ValueError as exc:  # ill-posed member: the loss of well-posedness at ω = ∞
+                checks.append(Check("destabilized member is ill-posed", not np.isfinite(w), detail=str(exc)))
+            else:
+                if np.isfinite(w):
+                    dist = boundary_distance(member, w)
+                    pole = float(np.min(np.abs(poles(member) - (np.exp(1j * w * usys.dt) if usys.dt else 1j * w))))
+                    checks.append(Check("destabilized member has a pole at jω_c", dist <= 1e-8, dist, 1e-8,
+                                        f"σ_min(jω_c I − A)/‖A‖; nearest computed pole at distance {pole:.2g}"))
+    robust = True if lower > 1 else (False if upper <= 1 else None)
+    return RobustStability(lower, upper, pk.omega_critical if pk.lower > 0 else np.nan, destab, member, robust, True,
+                           pk, names, bs, Certificate(tuple(checks)), time.perf_counter() - t0)
