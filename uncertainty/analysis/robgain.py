@@ -33,10 +33,10 @@ from synthesis.mu import mu_bounds
 from synthesis.norms import hinfnorm
 
 from ..uss.system import UncertainSystem
-from .cover import cover
 from .frequency import around_peaks, continuous_image, starting_grid
 from .perturbation import named_values
-from .pointwise import complexified, mu_method, point_bounds
+from .pointwise import mu_method
+from .proof import prove_below_one
 from .wcgain import performance_structure
 
 __all__ = ["RobustPerformance", "robgain"]
@@ -111,7 +111,8 @@ def _bisect(Mf, bs, nc, gamma, test, rtol, k0=1.0):
         k[act] = np.where(np.isfinite(hi[act]) & (lo[act] > 0), np.sqrt(np.maximum(lo[act], 1e-300) * hi[act]), k[act])
     lo = np.where(k >= 1e8, np.inf, lo)
     for _ in range(80):
-        act = np.flatnonzero(np.isfinite(hi) & (lo > 0) & (hi / np.maximum(lo, 1e-300) > 1 + rtol))
+        act = np.flatnonzero(np.isfinite(hi) & (lo > 0) & np.isfinite(lo))
+        act = act[hi[act] / lo[act] > 1 + rtol]
         if act.size == 0:
             break
         mid = np.sqrt(lo[act] * hi[act])
@@ -121,11 +122,50 @@ def _bisect(Mf, bs, nc, gamma, test, rtol, k0=1.0):
     return lo, hi
 
 
+def _real_size_search(usys, names, gamma: float, best: float, rng, steps: int = 24):
+    """For purely real uncertainty: the smallest normalised size ``t`` along rays ``t·d``
+    (``‖d‖∞ = 1``: the vertices, up to 16, and 4 random directions) at which a member's gain
+    reaches ``γ`` (an unstable member counts as infinite gain), by a geometric scan and bisection.
+    Returns ``(t, values, gain)`` or ``None`` when no ray reaches ``γ`` below ``min(best, 100)``."""
+    els = usys.elements
+    N = len(names)
+
+    def gain(x):
+        vals = {n: els[n].denormalize(float(v)) for n, v in zip(names, x)}
+        try:
+            return hinfnorm(usys.usubs(vals))[0], vals
+        except ValueError:                      # ill-posed member
+            return np.inf, vals
+
+    dirs = [np.array(v, float) for v in np.array(np.meshgrid(*[[-1.0, 1.0]] * N)).reshape(N, -1).T][:16]
+    if N > 1:
+        r = rng.uniform(-1, 1, size=(4, N))
+        dirs += list(r / np.max(np.abs(r), axis=1, keepdims=True))
+    found = None
+    t_cap = min(best, 100.0) if np.isfinite(best) else 100.0
+    for d in dirs:
+        top = t_cap if found is None else found[0]
+        ts = np.geomspace(1e-3 * top, top, 12)
+        hits = [t for t in ts if gain(t * d)[0] >= gamma]
+        if not hits:
+            continue
+        hi = hits[0]
+        lo = ts[max(int(np.flatnonzero(ts == hi)[0]) - 1, 0)] if hi != ts[0] else 0.0
+        for _ in range(steps):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if gain(mid * d)[0] >= gamma else (mid, hi)
+        g, vals = gain(hi * d)
+        if found is None or hi < found[0]:
+            found = (hi, vals, g)
+    return found
+
+
 def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=None, rng=None,
-            max_points: int = 400) -> RobustPerformance:
+            max_points: int = 400, max_trials: int = 2) -> RobustPerformance:
     """Robust performance margin of ``usys`` for the gain level ``gamma`` (module docstring).
 
-    Returns :class:`RobustPerformance`.  Raises ``ValueError`` for a non-positive ``gamma``,
+    ``max_trials``: proofs attempted between the screening's level and the witness (each halves the
+    gap in log scale, down to ``10·rtol``).  Returns :class:`RobustPerformance`.  Raises ``ValueError`` for a non-positive ``gamma``,
     ``TypeError`` for a non-uncertain input.
     """
     t0 = time.perf_counter()
@@ -149,11 +189,13 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
     img = continuous_image(P)
     method = mu_method(bsp)
     up_test = lambda X: mu_bounds(X, bsp, method=method, lower=False).upper < 1.0
+    # AB13MD screens mixed structures only roughly (the proofs below settle the digits)
+    screen_tol = rtol / 10 if method == "fast" else 1e-2
     store: dict = {}
 
     def bisect(wc):
         wc = np.asarray(wc, float)
-        lo, _ = _bisect(img.response(wc), bsp, nc, gamma, up_test, rtol / 10)
+        lo, _ = _bisect(img.response(wc), bsp, nc, gamma, up_test, screen_tol)
         for w, v in zip(wc, lo):
             store[float(w)] = float(v)
 
@@ -163,56 +205,16 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
         new = around_peaks(wc, -np.log(np.maximum([store[w] for w in wc], 1e-300)))
         if new.size:
             bisect(new)
-    cbsp = complexified(bsp) if bsp.has_real else None
-
-    def attempt(k):
-        Ms = _scaled_system(img.sys, nc, k, gamma)
-        resp = continuous_image(Ms).response
-
-        def evaluate(w):
-            w = np.asarray(w, float)
-            pb = point_bounds(resp(w), bsp, rng=gen, lower=False)
-            return {float(x): (float(pb.upper[i]), pb.scalings[i]) for i, x in enumerate(w)}
-
-        points = evaluate(np.array(sorted(store)))
-        for _ in range(20):
-            res = cover(Ms, resp, 1.0, points, evaluate, max_points=max_points)
-            if res.covered:
-                return True, res.intervals, res.exceeded
-            if res.stuck.size and cbsp is not None:
-                pc = point_bounds(resp(res.stuck), cbsp, rng=gen, lower=False)
-                for i, x in enumerate(res.stuck):
-                    points[float(x)] = (float(pc.upper[i]), pc.scalings[i])
-                if np.all(pc.upper < 1.0):
-                    continue
-            return False, res.intervals, res.exceeded
-        return False, np.zeros((0, 2)), np.zeros(0)
-
-    k = min(store.values()) / (1 + rtol)
-    covered, intervals = False, np.zeros((0, 2))
-    for _ in range(10):
-        if not np.isfinite(k):
-            break
-        ok, iv, exceeded = attempt(k)
-        if ok:
-            covered, intervals = True, iv
-            break
-        if exceeded.size:
-            bisect(exceeded)
-        k = min(k / (1 + 10 * rtol), min(store.values()) / (1 + rtol))
-    lower = float(k) if covered else 0.0
-
-    # the perturbation behind the upper bound: smallest k with a μ lower bound ≥ 1
+    # the perturbation behind the upper bound: smallest k with a μ lower bound ≥ 1, where the
+    # screening's k(ω) is smallest
     wc = np.array(sorted(store))
     top = wc[np.argsort([store[w] for w in wc])[:4]]
     Mt = img.response(top)
     low_test = lambda X: mu_bounds(X, bsp, method=method, lower=True, rng=gen).lower < 1.0
-    _, k_up = _bisect(Mt, bsp, nc, gamma, low_test, rtol / 10, k0=max(lower, 1e-6))
+    _, k_up = _bisect(Mt, bsp, nc, gamma, low_test, rtol / 10, k0=min(store.values()))
     j = int(np.argmin(k_up))
     upper, worst, member, worst_gain, w_c = np.inf, {}, None, np.nan, np.nan
-    checks = [Check("nominal gain below γ", True, nominal_gain, gamma),
-              Check("μ(R_k H) < 1 proven on [0, ∞) at k = lower", covered, lower, np.nan,
-                    f"{len(intervals)} certified interval(s)")]
+    checks = [Check("nominal gain below γ", True, nominal_gain, gamma)]
     if np.isfinite(k_up[j]):
         kk = float(k_up[j])
         mb = mu_bounds(_rows(Mt[j:j + 1], nc, kk, gamma), bsp, method=method, lower=True, rng=gen)
@@ -223,8 +225,48 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
         if realisable and not any(isinstance(v, complex) for v in worst.values()):
             member = usys.usubs(worst)
             worst_gain = hinfnorm(member)[0]
-            checks.append(Check("worst member's gain reaches γ (AB13DD)", worst_gain >= gamma * (1 - 1e-6),
-                                worst_gain, gamma))
+    if all(b.kind == "real" for b in bs):
+        found = _real_size_search(usys, names, gamma, upper, gen)
+        if found is not None:
+            upper, worst, worst_gain = found
+            member = usys.usubs(worst)
+            w_c = np.nan if not np.isfinite(worst_gain) else hinfnorm(member)[1]
+    if member is not None:
+        checks.append(Check("worst member's gain reaches γ (AB13DD)", worst_gain >= gamma * (1 - 1e-6),
+                            worst_gain, gamma, "inf: the member is unstable"))
+
+    # the proven lower bound: first just below the witness, then the screening's level, then bisection
+    attempt = lambda k: prove_below_one(_scaled_system(img.sys, nc, k, gamma), bsp, np.array(sorted(store)),
+                                        rng=gen, max_points=max_points)
+    k_hi = min(upper, min(store.values()) * 1e6) / (1 + 10 * rtol)
+    k_lo = min(store.values()) / (1 + rtol)
+    covered, intervals, lower = False, np.zeros((0, 2)), 0.0
+    if np.isfinite(k_hi) and k_hi > k_lo:
+        ok, iv, _ = attempt(k_hi)
+        if ok:
+            covered, intervals, lower = True, iv, k_hi
+    for _ in range(8):
+        if covered or not np.isfinite(k_lo) or k_lo <= 0:
+            break
+        ok, iv, exceeded = attempt(k_lo)
+        if ok:
+            covered, intervals, lower = True, iv, k_lo
+            break
+        if exceeded.size:
+            bisect(exceeded)
+        k_lo = min(k_lo / (1 + 10 * rtol), min(store.values()) / (1 + rtol))
+    bad = k_hi
+    for _ in range(max_trials):
+        if not covered or not np.isfinite(bad) or bad / lower <= 1 + 10 * rtol:
+            break
+        trial = float(np.sqrt(lower * bad))
+        ok, iv, _ = attempt(trial)
+        if ok:
+            lower, intervals = trial, iv
+        else:
+            bad = trial
+    checks.append(Check("μ(R_k H) < 1 proven on [0, ∞) at k = lower", covered, lower, np.nan,
+                        f"{len(intervals)} certified interval(s)"))
     checks.append(Check("lower ≤ upper", lower <= upper * (1 + 1e-9), lower, upper))
     return RobustPerformance(
         lower=lower, upper=upper, gamma=gamma, critical_frequency=w_c, worst=worst, worst_system=member,

@@ -34,10 +34,10 @@ from synthesis.norms import hinfnorm
 
 from ..uss.elements import ULTIDyn, UReal
 from ..uss.system import UncertainSystem
-from .cover import cover
 from .frequency import around_peaks, continuous_image, starting_grid
 from .perturbation import named_values
-from .pointwise import complexified, mu_method, point_bounds
+from .pointwise import mu_method
+from .proof import prove_below_one
 
 __all__ = ["WorstCaseGain", "wcgain", "performance_structure"]
 
@@ -158,10 +158,12 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
     method = mu_method(bsp)
     store: dict = {}
     sk_ok = [True]
+    # AB13MD screens mixed structures only roughly (the proofs below settle the digits)
+    screen_tol = rtol / 10 if method == "fast" else 1e-2
 
     def skew(wc, lower: bool):
         wc = np.asarray(wc, float)
-        sk = skewed_mu(img.response(wc), bsp, method=method, lower=lower, rng=gen, rtol=rtol / 10)
+        sk = skewed_mu(img.response(wc), bsp, method=method, lower=lower, rng=gen, rtol=screen_tol)
         sk_ok[0] = sk_ok[0] and sk.certificate.passed
         for i, w in enumerate(wc):
             prev = store.get(float(w))
@@ -207,40 +209,8 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
         member = usys.usubs(worst)
 
     # --- the certified upper bound: the smallest α proven, starting from the attained gain
-    cbsp = complexified(bsp) if bsp.has_real else None
-
-    def attempt(alpha):
-        """Prove μ(S_α H(jω)) < 1 on [0, ∞); returns (covered, intervals, exceeded frequencies)."""
-        Ms = _scaled(img.sys, ny, alpha)
-        resp = continuous_image(Ms).response
-
-        def evaluate(w):
-            w = np.asarray(w, float)
-            pb = point_bounds(resp(w), bsp, rng=gen, lower=False)
-            out = {float(x): (float(pb.upper[i]), pb.scalings[i]) for i, x in enumerate(w)}
-            high = np.array([x for x in w if out[float(x)][0] >= 1.0])
-            if high.size and method == "slicot":
-                # (one call of the homotopy costs about as much for one frequency as for a hundred)
-                # AB13MD's D-G bound can be loose for real blocks: the homotopy's where it matters
-                pf = point_bounds(resp(high), bsp, rng=gen, lower=False, method="fast")
-                for i, x in enumerate(high):
-                    if pf.upper[i] < out[float(x)][0]:
-                        out[float(x)] = (float(pf.upper[i]), pf.scalings[i] + out[float(x)][1])
-            return out
-
-        points = evaluate(np.array(sorted(store)))
-        for _ in range(20):
-            res = cover(Ms, resp, 1.0, points, evaluate, max_points=max_points)
-            if res.covered:
-                return True, res.intervals, np.zeros(0)
-            if res.stuck.size and cbsp is not None:
-                pc = point_bounds(resp(res.stuck), cbsp, rng=gen, lower=False)
-                for i, x in enumerate(res.stuck):
-                    points[float(x)] = (float(pc.upper[i]), pc.scalings[i])
-                if np.all(pc.upper < 1.0):
-                    continue
-            return False, res.intervals, res.exceeded
-        return False, np.zeros((0, 2)), np.zeros(0)
+    attempt = lambda alpha: prove_below_one(_scaled(img.sys, ny, alpha), bsp, np.array(sorted(store)), rng=gen,
+                                            max_points=max_points)
 
     # first the attained gain plus a margin for the D-G gap, then the screening's level (cheap to
     # prove: its scalings exist), then bisection in log between the last failure and success

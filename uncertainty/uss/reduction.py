@@ -48,16 +48,22 @@ def _offsets(groups, side: str) -> np.ndarray:
     return np.cumsum([0] + dims)
 
 
-def _reachable_copies(M11: np.ndarray, M12: np.ndarray, groups) -> list[np.ndarray]:
-    """Orthonormal bases ``Q_g`` (``copies × k'``) of the reachable copy subspaces."""
+def _reachable_copies(M11: np.ndarray, M12: np.ndarray, groups, ref: float) -> list[np.ndarray]:
+    """Orthonormal bases ``Q_g`` (``copies × k'``) of the reachable copy subspaces; ``ref`` is the
+    norm of the whole realisation, the unit of rounding noise."""
     on = _offsets(groups, "next")
     Q = [np.zeros((g.copies, 0)) for g in groups]
-    scale = [max(np.linalg.norm(M11[on[i]:on[i + 1]]), np.linalg.norm(M12[on[i]:on[i + 1]]), 1e-300)
+    # rounding noise is relative to the whole matrix: a block whose entries are all noise has no scale
+    floor = 1e-14 * max(ref, 1e-300) / _RANK_TOL
+    scale = [max(np.linalg.norm(M11[on[i]:on[i + 1]]), np.linalg.norm(M12[on[i]:on[i + 1]]), floor)
              for i in range(len(groups))]
     cand = M12
     for _ in range(sum(g.copies for g in groups) + 1):
         new_dirs = []
         for i, g in enumerate(groups):
+            if g.copies == 0:
+                new_dirs.append(np.zeros((0, 0)))
+                continue
             X = cand[on[i]:on[i + 1]]
             # each next-side vector of this group, as (copies × cols), contributes its columns
             Y = X.T.reshape(X.shape[1], g.copies, g.cols).transpose(1, 0, 2).reshape(g.copies, -1)
@@ -99,7 +105,7 @@ def _pivot_basis(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _reduce_reachable(M, n_next, n_state, groups):
     M11, M12 = M[:n_next, :n_state], M[:n_next, n_state:]
-    Q = _reachable_copies(M11, M12, groups)
+    Q = _reachable_copies(M11, M12, groups, float(np.linalg.norm(M)))
     if all(q.shape[1] == g.copies for q, g in zip(Q, groups)):
         return M, groups, False
     TL = [_pivot_basis(q) for q in Q]
