@@ -6,15 +6,17 @@ Public names are listed in ``__all__``; everything else is private to its module
 from .adaptive_q import AdaptiveQResult, adaptive_q, periodic_disturbance
 from .assumptions import AssumptionError, check_riccati_assumptions, check_stabilizable_detectable
 from .certificate import Certificate, CertificateError, Check
-from .coprime import (coinner_lcf, coinner_lcf_gains, inner_rcf, inner_rcf_gains, normalized_lcf, normalized_rcf,
-                      transpose_ss, weighted_rcf)
+from .coprime import (coinner_lcf, coinner_lcf_gains, graph_symbol, inner_rcf, inner_rcf_gains, ncf_riccati,
+                      normalized_lcf, normalized_rcf, transpose_ss, weighted_rcf)
 from .h2 import h2syn
 from .dk import (DKStep, MusynResult, check_grid, hinfsyn_k_step, magfit_d_fit, mu_d_step, musyn, sb10ad_k_step,
                  scaled_plant, skewed_musyn)
 from .hinf import hinfsyn
 from .l1 import L1Result, l1_lower_bound, l1_norm, l1syn
 from .lmi import LmiVariables, pole_region
+from .loopshaping import NcfsynResult, ncf_gamma_min, ncf_plant, ncfmargin, ncfsyn
 from .magfit import MagFit, fit_error, magfit, overbound_fit, sb10yd_fit
+from .mixsens import MixsynResult, augw, mixsyn
 from .lti import (
     GeneralizedPlant,
     as_ss,
@@ -39,6 +41,7 @@ from .reduction import Reduction, balanced_truncation
 from .mu import Block, BlockStructure, MuBounds, SkewedMu, mu_bounds, mu_certificate, skewed_mu, upper_bound_value
 from .qdesign import Basis, Channel, Objective, QDesign, QDesignResult, Spec, fir, gobf, kautz, laguerre
 from .result import SynthesisResult
+from .weights import makeweight
 from .youla import DoublyCoprime, YoulaParam, dual_plant, youla, youla_controller
 
 __all__ = [
@@ -49,8 +52,10 @@ __all__ = [
     # certificates and assumptions
     "Certificate", "CertificateError", "Check", "AssumptionError", "check_riccati_assumptions",
     "check_stabilizable_detectable",
-    # H∞ / H2
+    # H∞ / H2, mixed sensitivity, loop shaping, weights
     "hinfsyn", "h2syn", "SynthesisResult", "LmiVariables", "pole_region",
+    "augw", "mixsyn", "MixsynResult", "ncfsyn", "NcfsynResult", "ncfmargin", "ncf_plant", "ncf_gamma_min",
+    "makeweight",
     # μ analysis
     "Block", "BlockStructure", "MuBounds", "SkewedMu", "mu_bounds", "skewed_mu", "mu_certificate",
     "upper_bound_value",
@@ -59,7 +64,7 @@ __all__ = [
     "magfit_d_fit", "check_grid", "magfit", "overbound_fit", "sb10yd_fit", "MagFit", "fit_error",
     # coprime factorisations (Riccati)
     "inner_rcf", "inner_rcf_gains", "coinner_lcf", "coinner_lcf_gains", "normalized_rcf", "normalized_lcf",
-    "weighted_rcf", "transpose_ss",
+    "weighted_rcf", "transpose_ss", "graph_symbol", "ncf_riccati",
     # Youla-Q, ℓ1, adaptive-Q
     "DoublyCoprime", "YoulaParam", "youla", "youla_controller", "dual_plant",
     "QDesign", "QDesignResult", "Basis", "Channel", "Objective", "Spec", "fir", "laguerre", "kautz", "gobf",

@@ -44,6 +44,8 @@ __all__ = [
     "normalized_lcf",
     "weighted_rcf",
     "transpose_ss",
+    "graph_symbol",
+    "ncf_riccati",
 ]
 
 
@@ -150,6 +152,25 @@ def coinner_lcf(G) -> tuple[control.StateSpace, control.StateSpace]:
     return _ss(Ao, L, Zl @ C, Zl, dt), _ss(Ao, B + L @ D, Zl @ C, Zl @ D, dt)
 
 
+def graph_symbol(P) -> control.StateSpace:
+    """The graph symbol ``[P; I]`` (``(ny + nu) × nu``) on the states of ``P``."""
+    P = as_ss(P, "P")
+    A, B, C, D = ss_data(P)
+    nu = P.ninputs
+    return _ss(A, B, np.vstack([C, np.zeros((nu, A.shape[0]))]), np.vstack([D, np.eye(nu)]), P.dt or 0)
+
+
+def ncf_riccati(P) -> tuple[np.ndarray, np.ndarray]:
+    """``(X, Z)``: the stabilising solutions of the control and filter Riccati equations of the
+    normalised coprime factorisations of ``P`` (McFarlane & Glover 1990; S&P 2005 eqs. (9.67)–(9.68)
+    with ``R = I + D^T D``, ``S = I + D D^T``): ``X`` that of the inner RCF of ``[P; I]``
+    (:func:`normalized_rcf`), ``Z`` that of ``[P^T; I]`` (the LCF's).  Continuous time:
+    ``γ_min = sqrt(1 + ρ(XZ))`` for loop shaping (S&P eq. (9.64)).  Raises ``ValueError`` if ``P``
+    is not stabilisable or not detectable."""
+    P = as_ss(P, "P")
+    return inner_rcf_gains(graph_symbol(P))[2], inner_rcf_gains(graph_symbol(transpose_ss(P)))[2]
+
+
 def normalized_rcf(P) -> tuple[control.StateSpace, control.StateSpace]:
     """Normalised right coprime factors ``P = N M^{-1}``, ``N^~ N + M^~ M = I`` (McFarlane & Glover).
 
@@ -158,10 +179,7 @@ def normalized_rcf(P) -> tuple[control.StateSpace, control.StateSpace]:
     stabilisable.
     """
     P = as_ss(P, "P")
-    A, B, C, D = ss_data(P)
-    nu = P.ninputs
-    graph = _ss(A, B, np.vstack([C, np.zeros((nu, A.shape[0]))]), np.vstack([D, np.eye(nu)]), P.dt or 0)
-    Num, M = inner_rcf(graph)
+    Num, M = inner_rcf(graph_symbol(P))
     An, Bn, Cn, Dn = ss_data(Num)
     ny = P.noutputs
     return _ss(An, Bn, Cn[:ny], Dn[:ny], P.dt or 0), M
