@@ -128,7 +128,8 @@ def test_mixsyn_matches_python_control_siso():
     # the loop around G is negative feedback with C = K: z1 = W1 S w, S = (1 + G K)^{-1} (pointwise)
     om = np.logspace(-3, 3, 61)
     S = 1 / (1 + freqresp(control.ss(g), om)[:, 0, 0] * freqresp(K, om)[:, 0, 0])
-    assert np.allclose(freqresp(CL, om)[:, 0, 0], freqresp(control.ss(w1), om)[:, 0, 0] * S, rtol=1e-6)
+    # (K has a pole near -9e7, so pointwise products carry ~1e-5 rounding; a sign error is O(1))
+    assert np.allclose(freqresp(CL, om)[:, 0, 0], freqresp(control.ss(w1), om)[:, 0, 0] * S, rtol=1e-4)
 
 
 def test_mixsyn_mimo_lmi_and_riccati_agree():
