@@ -19,6 +19,8 @@ from .magfit import MagFit, fit_error, magfit, overbound_fit, sb10yd_fit
 from .mixsens import MixsynResult, augw, mixsyn
 from .lti import (
     GeneralizedPlant,
+    as_negative_feedback,
+    as_positive_feedback,
     as_ss,
     balance,
     bilinear_to_continuous,
@@ -46,7 +48,7 @@ from .youla import DoublyCoprime, YoulaParam, dual_plant, youla, youla_controlle
 
 __all__ = [
     # plumbing and norms
-    "GeneralizedPlant", "as_ss", "balance", "bilinear_to_continuous", "bilinear_to_discrete", "common_dt",
+    "GeneralizedPlant", "as_ss", "as_negative_feedback", "as_positive_feedback", "balance", "bilinear_to_continuous", "bilinear_to_discrete", "common_dt",
     "four_block", "four_block_plant", "freqresp", "frequency_points", "is_stable", "lft_lower", "lft_upper", "partition", "poles",
     "stability_margin", "validate_omega", "h2norm", "hinfnorm", "hinfnorm_grid", "balanced_truncation", "Reduction",
     # certificates and assumptions

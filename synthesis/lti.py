@@ -6,6 +6,20 @@ seconds; mixing the two in one operation raises ``ValueError``.
 
 Frequency responses are NumPy arrays of shape ``(n_freq, n_out, n_in)`` on an ``omega`` grid in
 rad/s (for discrete systems ``z = exp(j omega dt)``).
+
+Feedback signs (the one convention of the project, also in the README):
+
+* A controller named ``K`` closes a generalized plant by ``u = K y`` — positive feedback of the
+  plant's measurement, as MATLAB and python-control ``hinfsyn`` (:func:`lft_lower`; ``hinfsyn``,
+  ``h2syn``, ``musyn``, ``QDesign``, ``ncfsyn``'s ``K``).
+* A controller named ``C`` closes the standard loop around a plant ``P``:
+  ``u = C (r − y)``, i.e. ``u = −C y`` — negative feedback, as python-control ``feedback``
+  (:func:`four_block`, the model sets and worst-case performance of :mod:`uncertainty`,
+  ``ncfmargin``).
+* The two meet in a generalized plant: if its measurement is the plant output (``y_meas = y``),
+  ``C = −K`` (:func:`as_negative_feedback`, :func:`as_positive_feedback`); if it measures the
+  control error ``e = r − y`` (``augw``/``mixsyn``, :func:`four_block_plant`,
+  ``synthesis.reference.distillation_plant``), ``C = K``.
 """
 
 from __future__ import annotations
@@ -24,6 +38,8 @@ __all__ = [
     "partition",
     "lft_lower",
     "lft_upper",
+    "as_negative_feedback",
+    "as_positive_feedback",
     "four_block",
     "four_block_plant",
     "freqresp",
@@ -217,6 +233,21 @@ def lft_lower(P, K, nmeas: int | None = None, ncon: int | None = None) -> contro
     C = np.hstack([g.C1 + g.D12 @ Ux, g.D12 @ Uk])
     D = g.D11 + g.D12 @ Uw
     return _with_dt(A, B, C, D, dt)
+
+
+def as_negative_feedback(K) -> control.StateSpace:
+    """``C = −K``: the negative-feedback controller (``u = −C y``) of a positive-feedback ``K``
+    (``u = K y``) that measures the plant output itself — e.g. ``hinfsyn``'s controller for a plant
+    with ``y_meas = y``, passed to ``uncertainty.worst_case_performance`` or ``ncfmargin``.  A
+    generalized plant that measures the error ``r − y`` needs no conversion (``C = K``)."""
+    K = as_ss(K, "controller K")
+    A, B, C, D = ss_data(K)
+    return _with_dt(A, B, -C, -D, K.dt or 0)
+
+
+def as_positive_feedback(C) -> control.StateSpace:
+    """``K = −C``: the inverse of :func:`as_negative_feedback`."""
+    return as_negative_feedback(C)
 
 
 def lft_upper(H, Delta, n_out: int | None = None, n_in: int | None = None) -> control.StateSpace:

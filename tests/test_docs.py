@@ -1,0 +1,69 @@
+"""The documentation cannot drift: the walkthrough's code blocks are run in order and their output
+is compared with the printed output; the README links only to files inside the project."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NUMBER = re.compile(r"-?\d+\.\d+(?:e[-+]?\d+)?|-?\d+")
+
+
+def _blocks(text: str):
+    """Pairs (code, expected output) of each ```python block and the ```text block after it."""
+    parts = re.findall(r"```(python|text)\n(.*?)```", text, flags=re.S)
+    pairs, code = [], None
+    for kind, body in parts:
+        if kind == "python":
+            if code is not None:
+                pairs.append((code, None))
+            code = body
+        elif code is not None:
+            pairs.append((code, body))
+            code = None
+    if code is not None:
+        pairs.append((code, None))
+    return pairs
+
+
+def _same(printed: str, expected: str) -> bool:
+    """Equal text, numbers equal to the last printed digit (±1.5 units of it)."""
+    if NUMBER.sub("#", printed) != NUMBER.sub("#", expected):
+        return False
+    for a, b in zip(NUMBER.findall(printed), NUMBER.findall(expected)):
+        digits = len(b.split(".")[1].split("e")[0]) if "." in b else 0
+        if abs(float(a) - float(b)) > 1.5 * 10.0 ** -digits:
+            return False
+    return True
+
+
+def test_walkthrough_prints_what_the_doc_says():
+    """slow (~30 s): two D-K iterations on the distillation column, with robstab and wcgain."""
+    text = (ROOT / "docs" / "uncertain_systems.md").read_text()
+    ns: dict = {}
+    for code, expected in _blocks(text):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(code, "docs/uncertain_systems.md", "exec"), ns)
+        if expected is not None:
+            got, want = out.getvalue().strip().splitlines(), expected.strip().splitlines()
+            assert len(got) == len(want), (got, want)
+            for g, w in zip(got, want):
+                assert _same(g, w), f"printed {g!r}, the doc says {w!r}"
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/conventions.md", "docs/uncertain_systems.md"])
+def test_links_stay_inside_the_project(doc):
+    text = (ROOT / doc).read_text()
+    for target in re.findall(r"\]\(([^)#]+)\)", text):
+        if target.startswith(("http://", "https://")):
+            continue
+        path = (ROOT / doc).parent / target
+        assert path.resolve().is_relative_to(ROOT), f"{doc} links outside the project: {target}"
+        assert path.exists(), f"{doc} links to a missing file: {target}"
+    assert "../shared" not in text
