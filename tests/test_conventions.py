@@ -47,8 +47,9 @@ def test_c_is_k_for_an_error_measuring_plant():
 def test_hinfsyn_controller_used_by_worst_case_performance():
     """hinfsyn's K for the output-measuring plant enters the model-set analysis as C = −K; passed
     with the wrong sign it does not stabilise the nominal plant (and the analysis says so)."""
-    K = hinfsyn(_output_measuring_plant(G), 1, 1, method="riccati").K
-    wc = worst_case_performance(additive_set(G, 0.01), as_negative_feedback(K), omega=OM)
+    Gu = control.ss(2 / ((s - 1) * (s + 3)))                          # unstable: the sign matters
+    K = hinfsyn(_output_measuring_plant(Gu), 1, 1, method="riccati").K
+    wc = worst_case_performance(additive_set(Gu, 0.01), as_negative_feedback(K), omega=OM)
     assert wc.robustly_stable and np.isfinite(wc.J_wc)
     with pytest.raises(ValueError, match="does not stabilise"):
-        worst_case_performance(additive_set(G, 0.01), K, omega=OM)
+        worst_case_performance(additive_set(Gu, 0.01), K, omega=OM)

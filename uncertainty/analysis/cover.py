@@ -32,13 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from synthesis.lti import ss_data
+from synthesis.lti import balance, ss_data
 
 __all__ = ["Scaling", "certified_interval", "fdi_lambda_max", "CoverResult", "cover"]
 
-# eigenvalues of 𝓗 this close to the axis (relative) count as crossings; more crossings only
-# shorten intervals, so the rule errs on the safe side
-_AXIS_TOL = 1e-7
+# eigenvalues of 𝓗 this close to the axis (relative) count as crossings: on closed loops with
+# poles spread over many decades genuine crossings come out ~1e-6 off the axis; more crossings
+# only shorten intervals, so the rule errs on the safe side
+_AXIS_TOL = 1e-5
 # points inside each interval at which Φ ≺ 0 is re-checked
 _CHECKS = 9
 
@@ -72,8 +73,9 @@ def fdi_lambda_max(Mf: np.ndarray, s: Scaling, level: float) -> np.ndarray:
 def certified_interval(sys, s: Scaling, level: float, w0: float, response) -> tuple[float, float] | None:
     """The interval ``[lo, hi] ∋ w0`` (rad/s, ``hi`` may be ``inf``) on which ``Φ ≼ 0`` at ``level``.
 
-    ``sys``: the continuous-time ``M(s)`` (a stable StateSpace); ``response(ω)`` its frequency
-    response ``(n_freq, n_cols, n_rows)``.  Returns ``None`` when ``Φ(w0)`` is not negative
+    ``sys``: the continuous-time ``M(s)`` (a stable StateSpace, best balanced: the Hamiltonian's
+    eigenvalues are only as accurate as its scaling); ``response(ω)`` its frequency response
+    ``(n_freq, n_cols, n_rows)``.  Returns ``None`` when ``Φ(w0)`` is not negative
     definite.  The interval is the one between consecutive crossing frequencies (Hamiltonian
     eigenvalues on the axis); it is discarded (``[w0, w0]``) if ``Φ`` fails a sampled re-check.
     """
@@ -184,6 +186,7 @@ def cover(sys, response, level: float, points: dict, evaluate, *, max_points: in
     whose bound is not below ``level`` is reported in ``exceeded`` and the cover stops there; so
     are gaps too narrow to split (``stuck``).  ``points`` is updated in place.
     """
+    sys = balance(sys)[0]   # once: the Hamiltonians inherit its scaling
     intervals: list = []
     done: set = set()
 

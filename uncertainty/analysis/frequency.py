@@ -50,15 +50,18 @@ def continuous_image(sys) -> ContinuousImage:
 
 
 def starting_grid(img: ContinuousImage, omega=None, per_decade: int = 8) -> np.ndarray:
-    """Continuous-image frequencies to start from: 0, a log grid two decades beyond the poles'
-    natural frequencies, the poles' frequencies themselves, and a user ``omega`` (own rad/s,
-    validated by :func:`synthesis.lti.validate_omega`).  Refinement does the rest."""
+    """Continuous-image frequencies to start from: 0, a log grid a decade beyond the poles'
+    natural frequencies, the frequencies of the lightly damped poles (damping < 0.5, where the
+    response peaks), and a user ``omega`` (own rad/s, validated by
+    :func:`synthesis.lti.validate_omega`).  Soundness never rests on this grid: the frequency
+    cover refines it wherever the bound could be exceeded between its points."""
     p = poles(img.sys)
     mags = np.abs(p[np.abs(p) > 1e-12])
-    lo = float(mags.min()) / 100 if mags.size else 1e-2
-    hi = float(mags.max()) * 100 if mags.size else 1e2
+    lo = float(mags.min()) / 10 if mags.size else 1e-2
+    hi = float(mags.max()) * 10 if mags.size else 1e2
     n = int(max(16, per_decade * np.log10(hi / lo)))
-    pts = [np.zeros(1), np.logspace(np.log10(lo), np.log10(hi), n), mags, np.abs(p.imag[np.abs(p.imag) > 0])]
+    light = p[(np.abs(p) > 1e-12) & (np.abs(p.real) < 0.5 * np.abs(p))]
+    pts = [np.zeros(1), np.logspace(np.log10(lo), np.log10(hi), n), np.abs(light), np.abs(light.imag)]
     if omega is not None:
         om = validate_omega(omega, img.dt, "omega", increasing=False)
         pts.append(img.to_image(om))

@@ -125,7 +125,8 @@ def _bisect(Mf, bs, nc, gamma, test, rtol, k0=1.0):
 def _real_size_search(usys, names, gamma: float, best: float, rng, steps: int = 24):
     """For purely real uncertainty: the smallest normalised size ``t`` along rays ``t·d``
     (``‖d‖∞ = 1``: the vertices, up to 16, and 4 random directions) at which a member's gain
-    reaches ``γ`` (an unstable member counts as infinite gain), by a geometric scan and bisection.
+    reaches ``γ`` (an unstable member counts as infinite gain): the first of 32 equally spaced
+    sizes on the ray, refined by bisection below it (the gain need not be monotone along a ray).
     Returns ``(t, values, gain)`` or ``None`` when no ray reaches ``γ`` below ``min(best, 100)``."""
     els = usys.elements
     N = len(names)
@@ -145,12 +146,12 @@ def _real_size_search(usys, names, gamma: float, best: float, rng, steps: int = 
     t_cap = min(best, 100.0) if np.isfinite(best) else 100.0
     for d in dirs:
         top = t_cap if found is None else found[0]
-        ts = np.geomspace(1e-3 * top, top, 12)
+        ts = np.linspace(0.0, top, 33)[1:]
         hits = [t for t in ts if gain(t * d)[0] >= gamma]
         if not hits:
             continue
         hi = hits[0]
-        lo = ts[max(int(np.flatnonzero(ts == hi)[0]) - 1, 0)] if hi != ts[0] else 0.0
+        lo = hi - ts[0]
         for _ in range(steps):
             mid = 0.5 * (lo + hi)
             lo, hi = (lo, mid) if gain(mid * d)[0] >= gamma else (mid, hi)
@@ -190,7 +191,7 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
     method = mu_method(bsp)
     up_test = lambda X: mu_bounds(X, bsp, method=method, lower=False).upper < 1.0
     # AB13MD screens mixed structures only roughly (the proofs below settle the digits)
-    screen_tol = rtol / 10 if method == "fast" else 1e-2
+    screen_tol = rtol if method == "fast" else 1e-2
     store: dict = {}
 
     def bisect(wc):
@@ -199,10 +200,10 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
         for w, v in zip(wc, lo):
             store[float(w)] = float(v)
 
-    bisect(starting_grid(img, omega))
+    bisect(starting_grid(img, omega, per_decade=4))
     for _ in range(2):
         wc = np.array(sorted(store))
-        new = around_peaks(wc, -np.log(np.maximum([store[w] for w in wc], 1e-300)))
+        new = around_peaks(wc, -np.log(np.maximum([store[w] for w in wc], 1e-300)), n_peaks=2, width=8)
         if new.size:
             bisect(new)
     # the perturbation behind the upper bound: smallest k with a μ lower bound ≥ 1, where the
@@ -216,15 +217,22 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
     upper, worst, member, worst_gain, w_c = np.inf, {}, None, np.nan, np.nan
     checks = [Check("nominal gain below γ", True, nominal_gain, gamma)]
     if np.isfinite(k_up[j]):
-        kk = float(k_up[j])
-        mb = mu_bounds(_rows(Mt[j:j + 1], nc, kk, gamma), bsp, method=method, lower=True, rng=gen)
-        Du = kk * mb.Delta[0][:nr, :nc]
-        upper = float(np.linalg.norm(Du, 2))
-        w_c = float(img.to_own(top[j]))
-        worst, realisable = named_values(usys.elements, names, bs, Du, w_c, usys.dt)
-        if realisable and not any(isinstance(v, complex) for v in worst.values()):
-            member = usys.usubs(worst)
-            worst_gain = hinfnorm(member)[0]
+        # the lower-bound iteration is randomised: re-run it just above the bisected size and keep
+        # the smallest size whose perturbation is a valid witness (μ lower bound ≥ 1)
+        ks = float(k_up[j]) * np.array([1.0, 1.01, 1.05, 1.2])
+        mb = mu_bounds(_rows(np.repeat(Mt[j:j + 1], ks.size, axis=0), nc, ks, gamma), bsp, method=method,
+                       lower=True, rng=gen)
+        ok = np.flatnonzero(mb.lower >= 1.0)
+        if ok.size:
+            i = int(ok[0])
+            Du = ks[i] * mb.Delta[i][:nr, :nc]
+            w_c = float(img.to_own(top[j]))
+            vals, realisable = named_values(usys.elements, names, bs, Du, w_c, usys.dt)
+            if realisable and not any(isinstance(v, complex) for v in vals.values()):
+                cand = usys.usubs(vals)
+                g = hinfnorm(cand)[0]
+                if g >= gamma * (1 - 1e-6):       # only a verified member sets the upper bound
+                    upper, worst, member, worst_gain = float(np.linalg.norm(Du, 2)), vals, cand, g
     if all(b.kind == "real" for b in bs):
         found = _real_size_search(usys, names, gamma, upper, gen)
         if found is not None:

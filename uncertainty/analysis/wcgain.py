@@ -159,7 +159,7 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
     store: dict = {}
     sk_ok = [True]
     # AB13MD screens mixed structures only roughly (the proofs below settle the digits)
-    screen_tol = rtol / 10 if method == "fast" else 1e-2
+    screen_tol = rtol if method == "fast" else 1e-2
 
     def skew(wc, lower: bool):
         wc = np.asarray(wc, float)
@@ -170,10 +170,10 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
             low, D = (float(sk.lower[i]), sk.Delta[i]) if lower else ((prev[1], prev[2]) if prev else (0.0, None))
             store[float(w)] = (float(sk.upper[i]), low, D)
 
-    skew(starting_grid(img, omega), lower=False)
+    skew(starting_grid(img, omega, per_decade=4), lower=False)
     for _ in range(2):
         wc = np.array(sorted(store))
-        new = around_peaks(wc, np.array([min(store[w][0], 1e300) for w in wc]))
+        new = around_peaks(wc, np.array([min(store[w][0], 1e300) for w in wc]), n_peaks=2, width=8)
         if new.size:
             skew(new, lower=False)
     # lower bounds where the upper bound peaks
