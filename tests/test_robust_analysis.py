@@ -108,6 +108,23 @@ def test_robstab_full_block_is_inverse_hinf_norm(bound):
         assert r.lower <= target <= r.upper and r.upper <= target * 1.002
 
 
+@pytest.mark.parametrize("dt", [0.0, 0.05])
+def test_wcgain_open_loop_multiplicative_is_closed_form(dt):
+    """G (1 + b Δ) with no feedback through Δ: the worst case aligns Δ(jω) with G's phase, so the
+    worst-case gain is (1 + b) ‖G‖∞ exactly; the returned Δ(s) is a stable all-pass times b."""
+    G = control.ss(3 * (s + 0.5) / ((s + 1) * (s ** 2 + 0.4 * s + 4)))
+    G = control.c2d(G, dt) if dt else G
+    b = 0.4
+    g = wcgain(G * (1 + ultidyn("D", (1, 1), b)))
+    target = (1 + b) * hinfnorm(G)[0]
+    assert g.certificate.passed, str(g.certificate)
+    assert g.lower <= target * (1 + 1e-9) and target <= g.upper * (1 + 1e-9) and g.upper <= target * 1.002
+    assert g.lower >= target * (1 - 1e-6)
+    nD = hinfnorm(g.worst["D"])[0]                 # on the boundary of the set, to the bisection's 1e-5
+    assert b * (1 - 1e-4) <= nD <= b * (1 + 1e-9)
+    assert g.worst["D"].nstates == 0 or (g.worst["D"].dt or 0) == dt
+
+
 def test_robstab_acc_matches_exact_spring_interval():
     P, nm, nc = acc_benchmark()
     for K, robust in [(_acc_controller(10.0, 1.0, "h2"), True), (_acc_controller(0.1, 0.1, "hinf"), False)]:
@@ -122,6 +139,12 @@ def test_robstab_acc_matches_exact_spring_interval():
         assert r.upper <= r.lower * 1.002 and r.robustly_stable is robust
         # the destabilising spring is the end of the stable interval
         assert r.destabilizing["k"] == pytest.approx(k_lo if 1.25 - k_lo < k_hi - 1.25 else k_hi, rel=1e-4)
+
+
+def test_robstab_without_feedback_through_the_uncertainty_is_unbounded():
+    """An open-loop multiplicative uncertainty on a stable plant never destabilises: μ ≡ 0."""
+    r = robstab(control.ss(1 / (s + 1)) * (1 + ultidyn("d") * control.ss(2 * s / (s + 5))))
+    assert r.certificate.passed and r.lower == r.upper == np.inf and r.robustly_stable is True
 
 
 def test_robstab_nominal_instability_and_hidden_modes():

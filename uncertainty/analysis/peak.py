@@ -15,6 +15,7 @@ import numpy as np
 
 from synthesis.lti import ss_data
 from synthesis.mu import BlockStructure
+from synthesis.norms import hinfnorm
 
 from .cover import cover
 from .frequency import around_peaks, continuous_image, starting_grid
@@ -85,9 +86,8 @@ def mu_peak(sys, blocks: BlockStructure, *, rtol: float = 1e-3, omega=None, rng=
     covered = False
     res = None
     if level == 0.0:
-        # M(jω) = 0 everywhere on the grid; a zero system has μ = 0 on the whole axis
-        A, B, C, D = ss_data(img.sys)
-        covered = not np.any(D) and (not np.any(B) or not np.any(C))
+        # M(jω) = 0 on the grid: if M is the zero system (‖M‖∞ = 0 by AB13DD) μ = 0 everywhere
+        covered = hinfnorm(img.sys)[0] <= 1e-13 * max(1.0, float(np.abs(ss_data(img.sys)[3]).max(initial=0.0)))
         intervals = np.array([[0.0, np.inf]]) if covered else np.zeros((0, 2))
     else:
         cbs = complexified(blocks) if blocks.has_real else None
@@ -106,6 +106,9 @@ def mu_peak(sys, blocks: BlockStructure, *, rtol: float = 1e-3, omega=None, rng=
                     points[float(w)] = (float(pb.upper[i]), pb.scalings[i])
                     store.setdefault(float(w), (float(pb.upper[i]), 0.0, np.zeros_like(D_lo)))
                 level = max(level, (1 + rtol) * float(pb.upper.max()))
+            elif res.stuck.size:
+                # intervals that sampling rejected (an inaccurate Hamiltonian): more slack widens them
+                level *= 1 + rtol
             else:
                 break
         intervals = res.intervals

@@ -163,7 +163,9 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
 
     def skew(wc, lower: bool):
         wc = np.asarray(wc, float)
-        sk = skewed_mu(img.response(wc), bsp, method=method, lower=lower, rng=gen, rtol=screen_tol)
+        # the screening is coarse; a lower bound's witness is only as good as its bisection
+        sk = skewed_mu(img.response(wc), bsp, method=method, lower=lower, rng=gen,
+                       rtol=rtol / 100 if lower else screen_tol)
         sk_ok[0] = sk_ok[0] and sk.certificate.passed
         for i, w in enumerate(wc):
             prev = store.get(float(w))
@@ -181,6 +183,11 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
     up = np.array([store[w][0] for w in wc])
     top = wc[np.argsort(np.where(np.isfinite(up), up, 1e300))[::-1][:6]]
     skew(top, lower=True)
+    for _ in range(2):   # then sharpen the frequency of the best one
+        wl = np.array([w for w in sorted(store) if store[w][2] is not None])
+        new = around_peaks(wl, np.array([store[w][1] for w in wl]), n_peaks=1, width=8)
+        if new.size and np.all(np.isfinite([store[w][1] for w in wl])):
+            skew(new, lower=True)
     checks = [Check("nominal system stable", True, nom_margin, 0.0)]
 
     # --- the attained lower bound

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+import scipy.linalg as sla
 
 from synthesis.lti import as_ss, is_stable
 from synthesis.norms import hinfnorm
@@ -212,8 +213,6 @@ def random_stable(shape: tuple[int, int], order: int, rng: np.random.Generator, 
     B, C = rng.standard_normal((order, nu)), rng.standard_normal((ny, order))
     D = 0.3 * rng.standard_normal((ny, nu))
     if dt:
-        import scipy.linalg as sla
-
         Ad = sla.expm(A * dt)
         # ZOH input matrix keeps the DC gain; any stable realisation will do for a sample
         Bd = np.linalg.solve(A, (Ad - np.eye(order)) @ B)
