@@ -20,7 +20,7 @@ from synthesis.norms import hinfnorm
 from synthesis.reference import distillation_inverse_controller, distillation_plant
 from uncertainty.analysis import Scaling, certified_interval, robgain, robstab, wcgain
 from uncertainty.reference import acc_benchmark, distillation
-from uncertainty.uss import as_uss, feedback, lft_lower, ucomplex, ultidyn, ureal
+from uncertainty.uss import feedback, lft_lower, ucomplex, ultidyn, ureal
 
 s = control.tf("s")
 

@@ -165,8 +165,10 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
             max_points: int = 400, max_trials: int = 2) -> RobustPerformance:
     """Robust performance margin of ``usys`` for the gain level ``gamma`` (module docstring).
 
-    ``max_trials``: proofs attempted between the screening's level and the witness (each halves the
-    gap in log scale, down to ``10·rtol``).  Returns :class:`RobustPerformance`.  Raises ``ValueError`` for a non-positive ``gamma``,
+    ``rtol``: relative slack of the proven level; ``max_trials``: proofs attempted between the
+    screening's level and the witness (each halves the gap in log scale, down to ``10·rtol``);
+    ``omega``: extra frequencies (rad/s), never needed for soundness; ``rng``: seed or Generator.
+    Returns :class:`RobustPerformance`.  Raises ``ValueError`` for a non-positive ``gamma``,
     ``TypeError`` for a non-uncertain input.
     """
     t0 = time.perf_counter()
@@ -276,6 +278,7 @@ def robgain(usys: UncertainSystem, gamma: float, *, rtol: float = 1e-3, omega=No
     checks.append(Check("μ(R_k H) < 1 proven on [0, ∞) at k = lower", covered, lower, np.nan,
                         f"{len(intervals)} certified interval(s)"))
     checks.append(Check("lower ≤ upper", lower <= upper * (1 + 1e-9), lower, upper))
+    wc = np.array(sorted(store))
     return RobustPerformance(
         lower=lower, upper=upper, gamma=gamma, critical_frequency=w_c, worst=worst, worst_system=member,
         worst_gain=float(worst_gain), omega=img.to_own(wc), margin_points=np.array([store[w] for w in wc]),
