@@ -78,7 +78,10 @@ class WorstCasePerformance:
     certificate: Certificate
 
 
-def _weight_f(Wt, ny, nu, omega, dt, name):
+def weight_response(Wt, ny, nu, omega, dt, name):
+    """A performance weight on ``omega`` as an ``(n_freq, ny+nu, ny+nu)`` array: ``None`` is the
+    identity, a pair ``(X_y, X_u)`` the block diagonal of its two blocks, else a full system.
+    Raises ``ValueError`` for wrong sizes or sample times (naming ``name``)."""
     n = ny + nu
     nf = omega.size
     if Wt is None:
@@ -101,6 +104,16 @@ def _weight_f(Wt, ny, nu, omega, dt, name):
     return freqresp(S, omega)
 
 
+def performance_weights(ms: ModelSet, weights=None) -> tuple:
+    """The ``(W, V)`` of ``J = ‖W T(P, C) V‖∞``: ``weights`` as given (a pair), or for ``None`` the
+    set's own weights for kind ``"rcr"`` and identities (``(None, None)``) otherwise."""
+    if weights is None:
+        return (ms.factors["W"], ms.factors["V"]) if ms.kind == "rcr" else (None, None)
+    if not isinstance(weights, (tuple, list)) or len(weights) != 2:
+        raise ValueError("weights must be a pair (W, V)")
+    return tuple(weights)
+
+
 def closed_loop_matrix(ms: ModelSet, C, omega, W=None, V=None) -> np.ndarray:
     """``M̂(jω)`` of Fig. 10 for the normalised set (module docstring), shape
     ``(n_freq, n_cols + ny+nu, n_rows + ny+nu)``.  ``W``/``V``: ``None``, a pair of diagonal blocks
@@ -110,8 +123,8 @@ def closed_loop_matrix(ms: ModelSet, C, omega, W=None, V=None) -> np.ndarray:
     ny, nu = ms.ny, ms.nu
     Hn = ms.H_response(omega, normalized=True)
     Cf = freqresp(C, omega)
-    Wf = _weight_f(W, ny, nu, omega, ms.dt, "W")
-    Vf = _weight_f(V, ny, nu, omega, ms.dt, "V")
+    Wf = weight_response(W, ny, nu, omega, ms.dt, "W")
+    Vf = weight_response(V, ny, nu, omega, ms.dt, "V")
     H11, H12, H21, H22 = Hn[:, :nc, :nr], Hn[:, :nc, nr:], Hn[:, nc:, :nr], Hn[:, nc:, nr:]
     nf = omega.size
     I_u = np.broadcast_to(np.eye(nu), (nf, nu, nu))
@@ -212,14 +225,7 @@ def worst_case_performance(model_set: ModelSet, C, weights=None, omega=None, *, 
     if C.nstates and float(C.dt or 0) != ms.dt:
         raise ValueError(f"controller sample time {C.dt} differs from the model set's {ms.dt}")
     require_stabilising(ms.nominal, C)
-    if weights is None and ms.kind == "rcr":
-        W, V = ms.factors["W"], ms.factors["V"]
-    elif weights is None:
-        W = V = None
-    else:
-        if not isinstance(weights, (tuple, list)) or len(weights) != 2:
-            raise ValueError("weights must be a pair (W, V)")
-        W, V = weights
+    W, V = performance_weights(ms, weights)
     M = closed_loop_matrix(ms, C, omega, W, V)
     nr, nc = ms.blocks.n_rows, ms.blocks.n_cols
     n = ms.ny + ms.nu

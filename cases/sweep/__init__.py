@@ -8,7 +8,7 @@
 * :func:`open_client` — a Dask client on a local cluster or an existing scheduler (:mod:`.cluster`);
 * :class:`Progress` — the status line for people (:mod:`.progress`);
 * :func:`monte_carlo_tasks`, :func:`monte_carlo_summary` — sampling a model set against its
-  worst-case bound as a sweep (:mod:`.montecarlo`).
+  worst-case bound as a sweep (:mod:`.montecarlo`; the members themselves: :mod:`.members`).
 
 Names are loaded on first use, so the sandbox's child process (which imports this package) does not
 pay for importing Dask.
@@ -27,7 +27,7 @@ _NAMES = {
     "Progress": "progress",
     "Sweep": "runner", "run_sweep": "runner", "code_version": "runner",
     "MonteCarloBound": "montecarlo", "monte_carlo_tasks": "montecarlo", "monte_carlo_summary": "montecarlo",
-    "sample_members": "montecarlo",
+    "sample_members": "members", "monte_carlo_row": "members",
 }
 
 __all__ = sorted(_NAMES)

@@ -33,7 +33,7 @@ from .cluster import client_slots, open_client
 from .progress import Progress, format_seconds
 from .record import FAILED, OUTCOMES, TIMEOUT, Record
 from .results import ResultsWriter
-from .sandbox import Sandbox, run_in_sandbox
+from .sandbox import run_in_sandbox
 from .task import Task
 
 __all__ = ["Sweep", "run_sweep", "code_version", "reusable"]
@@ -210,9 +210,8 @@ def run_sweep(tasks: Iterable[Task], path, *, label: str | None = None, workers:
             if bar and todo:
                 bar.start()
             try:
-                with Sandbox() as sb:
-                    for t in todo:
-                        keep(sb.run(t, limit))
+                for t in todo:
+                    keep(run_in_sandbox(t, limit))
             except KeyboardInterrupt:
                 interrupted = True
         elif todo:

@@ -189,8 +189,9 @@ atexit.register(_close_all)
 
 
 def run_in_sandbox(task: Task, limit: float | None, name: str | None = None) -> Record:
-    """Run ``task`` in this thread's sandbox (created on first use; one per thread, so a worker with
-    several threads runs several tasks at once).  This is the function a Dask worker executes."""
+    """Run ``task`` in this thread's sandbox (created on first use and kept for the next task, one
+    per thread, so a worker with several threads runs several tasks at once).  What a Dask worker
+    executes, and the serial runner too."""
     tid = threading.get_ident()
     with _LOCK:
         sb = _SANDBOXES.get(tid)

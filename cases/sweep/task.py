@@ -12,11 +12,11 @@ import hashlib
 import importlib
 import json
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-import control
 import numpy as np
 
 __all__ = ["Task", "digest", "jsonable", "canonical_json"]
@@ -52,6 +52,13 @@ def canonical_json(x: Any) -> str:
     return json.dumps(jsonable(x), sort_keys=True, separators=(",", ":"), ensure_ascii=False)
 
 
+def _is_lti(x: Any) -> bool:
+    # python-control is looked up, not imported: a process that never imported it holds no system,
+    # and the sandbox's child process starts faster without it
+    ctl = sys.modules.get("control")
+    return ctl is not None and isinstance(x, (ctl.StateSpace, ctl.TransferFunction))
+
+
 def _feed(h, x: Any) -> None:
     """Feed ``x`` into hash ``h`` by value, each item tagged with its type, so that ``1`` and
     ``1.0`` or ``[1, 2]`` and ``"[1, 2]"`` differ and equal data always gives equal bytes."""
@@ -73,13 +80,13 @@ def _feed(h, x: Any) -> None:
                 _feed(h, v)
         else:
             h.update(f"<a{a.dtype.str}{a.shape}>".encode() + a.tobytes())
-    elif isinstance(x, control.StateSpace):
+    elif _is_lti(x):
+        if not isinstance(x, sys.modules["control"].StateSpace):
+            x = sys.modules["control"].ss(x)
         h.update(b"<ss>")
         for m in (x.A, x.B, x.C, x.D):
             _feed(h, np.asarray(m, float))
         _feed(h, float(x.dt or 0))
-    elif isinstance(x, control.TransferFunction):
-        _feed(h, control.ss(x))
     elif dataclasses.is_dataclass(x) and not isinstance(x, type):
         h.update(f"<d{type(x).__qualname__}>".encode())
         for f in dataclasses.fields(x):
