@@ -1,4 +1,10 @@
-"""Command line: ``python -m cases [NAME ...] [--list] [--full] [--out DIR] [--seed N]``."""
+"""Command line: ``python -m cases [NAME ...] [--list] [--full] [--out DIR] [--seed N]``
+``[--workers N | --scheduler tcp://HOST:PORT] [--task-limit S] [--fresh] [--rerun-failed]``.
+
+Sweeps (compleib, compare-solvers, robust-sampling) run on a local Dask cluster of ``--workers``
+processes (default: one per core; 0 = serially in one process), or on an existing cluster given by
+``--scheduler``; their rows are appended to ``<out>/<case>.jsonl`` and a second run resumes.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +18,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # figures go to files; no display on CI
 
-from . import CASES, CaseContext, Section
+from . import CASES, ON_REQUEST, CaseContext, Section
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -22,13 +28,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--full", action="store_true", help="denser grids / more iterations")
     ap.add_argument("--out", default="report", help="report folder (default: report/)")
     ap.add_argument("--seed", type=int, default=0, help="seed for every random choice")
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="local Dask worker processes for sweeps (default: one per core; 0: serial)")
+    where.add_argument("--scheduler", default=None, help="run sweeps on the Dask cluster at tcp://HOST:PORT")
+    ap.add_argument("--task-limit", type=float, default=None, help="seconds per sweep task (default: per case)")
+    ap.add_argument("--fresh", action="store_true", help="start new results files instead of resuming")
+    ap.add_argument("--rerun-failed", action="store_true", help="run failed and timed-out sweep tasks again")
     args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 0:
+        ap.error(f"--workers must be >= 0, got {args.workers}")
+    if args.task_limit is not None and not args.task_limit > 0:
+        ap.error(f"--task-limit must be positive, got {args.task_limit}")
     if args.list:
         for name, mod in CASES.items():
             doc = (importlib.import_module(mod).__doc__ or "").strip().splitlines()
-            print(f"{name:20s} {doc[0] if doc else ''}")
+            print(f"{name:20s} {doc[0] if doc else ''}" + ("  [only when named]" if name in ON_REQUEST else ""))
         return 0
-    names = args.names or list(CASES)
+    names = args.names or [n for n in CASES if n not in ON_REQUEST]
     unknown = [n for n in names if n not in CASES]
     if unknown:
         print(f"unknown case(s): {', '.join(unknown)}; known: {', '.join(CASES)}", file=sys.stderr)
@@ -39,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         print(f"== {name} ({'full' if args.full else 'quick'})", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
-        ctx = CaseContext(out=out, full=args.full, seed=args.seed)
+        ctx = CaseContext(out=out, full=args.full, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                          task_limit=args.task_limit, fresh=args.fresh,
+                          rerun=("failed", "timeout") if args.rerun_failed else ())
         section = importlib.import_module(CASES[name]).run(ctx)
         sections.append((section, time.perf_counter() - t0))
         print(f"== {name} done in {sections[-1][1]:.1f} s", file=sys.stderr, flush=True)

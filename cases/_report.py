@@ -13,12 +13,20 @@ __all__ = ["CaseContext", "Section", "md_table", "fmt", "save_figure"]
 
 @dataclass(frozen=True)
 class CaseContext:
-    """What a case gets: where to write figures, quick or full settings, the seed, a logger."""
+    """What a case gets: where to write figures, quick or full settings, the seed, a logger, and
+    where its sweeps run (``workers``: local Dask workers, ``None`` = one per core, ``0`` = serial;
+    ``scheduler``: an existing Dask scheduler; ``task_limit``: seconds per task, ``None`` = the case's
+    own; ``fresh``: start new results files; ``rerun``: outcomes to run again)."""
 
     out: Path
     full: bool = False
     seed: int = 0
     t0: float = field(default_factory=time.perf_counter)
+    workers: int | None = None
+    scheduler: str | None = None
+    task_limit: float | None = None
+    fresh: bool = False
+    rerun: tuple[str, ...] = ()
 
     def log(self, msg: str) -> None:
         """One progress line on stderr, stamped with the seconds since the case started."""

@@ -13,8 +13,10 @@ import warnings
 import numpy as np
 
 from ._report import CaseContext, Section, md_table, save_figure
+from .sweep import Sweep, Task, case_sweep
 
 NAME = "compare-solvers"
+LIMIT = 900.0   # seconds per synthesis cell
 
 # further benchmark modules, each with run(ctx) -> Section; listed here so the order is fixed
 SUB_BENCHMARKS = ("cases.bench_mu", "cases.bench_dk", "cases.bench_l1", "cases.bench_fit")
@@ -37,53 +39,91 @@ def _problems(ctx: CaseContext):
     yield "singular (D12 = 0)", "hinf", singular_d12()
 
 
-def _run_one(norm, P, ny, nu, method):
+def synthesis_row(task) -> dict:
+    """Row of one synthesis cell (run in a sweep worker): ``task.data = (P, nmeas, ncon)``,
+    ``task.problem`` the norm (``"hinf"``/``"h2"``), ``task.method``.  ``gamma`` is ∞ when the
+    certificate fails and NaN when the method refuses the plant; ``seconds`` is the call's wall time."""
     from synthesis.assumptions import AssumptionError
     from synthesis.h2 import h2syn
     from synthesis.hinf import hinfsyn
 
-    f = hinfsyn if norm == "hinf" else h2syn
+    P, ny, nu = task.data
+    f = hinfsyn if task.problem == "hinf" else h2syn
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            r = f(P, ny, nu, method=method)
+            r = f(P, ny, nu, method=task.method)
         ok = r.certificate.passed
-        return (r.gamma if ok else np.inf), r.status + ("" if ok else " (certificate failed)"), time.perf_counter() - t0
+        return {"gamma": float(r.gamma) if ok else np.inf,
+                "status": r.status + ("" if ok else " (certificate failed)"), "seconds": time.perf_counter() - t0}
     except AssumptionError as exc:
-        return np.nan, "refused: " + str(exc).split(":")[0][:60], time.perf_counter() - t0
+        return {"gamma": np.nan, "status": "refused: " + str(exc).split(":")[0][:60],
+                "seconds": time.perf_counter() - t0}
 
 
-def _synthesis_table(ctx: CaseContext) -> tuple[str, list]:
-    rows = []
-    for name, norm, (P, ny, nu) in _problems(ctx):
-        ctx.log(f"{norm} {name}")
-        g_l, st_l, t_l = _run_one(norm, P, ny, nu, "lmi")
-        g_r, st_r, t_r = _run_one(norm, P, ny, nu, "riccati")
-        rel = abs(g_l - g_r) / g_r if np.isfinite(g_l) and np.isfinite(g_r) and g_r > 0 else np.nan
-        rows.append([name, norm, g_l, g_r, rel, st_l, st_r, t_l, t_r, t_l / t_r if t_r > 0 else np.nan])
-    header = ["problem", "norm", "γ LMI", "γ Riccati", "rel. diff", "LMI status", "Riccati status",
-              "LMI s", "Riccati s", "LMI/Riccati time"]
-    return md_table(header, rows, digits=8), rows
+def _task(label: str, norm: str, plant, method: str) -> Task:
+    return Task("cases.compare_solvers:synthesis_row", label, norm, method, settings={}, data=plant)
 
 
-def _size_sweep(ctx: CaseContext) -> tuple[str, list]:
+def _cell(sweep: Sweep, task: Task) -> tuple[float, str, float]:
+    """(γ, status, seconds) of a cell from the results file; a cell without a row says why."""
+    row = sweep.row(task)
+    if row is not None:
+        return row["gamma"], row["status"], row["seconds"]
+    rec = sweep.record(task)
+    if rec is None:
+        return np.nan, "not run", np.nan
+    return np.nan, f"{rec.outcome}: {(rec.reason or '').splitlines()[0][:60]}", rec.seconds
+
+
+def _pair(sweep: Sweep, lmi: Task, ric: Task):
+    g_l, st_l, t_l = _cell(sweep, lmi)
+    g_r, st_r, t_r = _cell(sweep, ric)
+    rel = abs(g_l - g_r) / g_r if np.isfinite(g_l) and np.isfinite(g_r) and g_r > 0 else np.nan
+    return g_l, st_l, t_l, g_r, st_r, t_r, rel
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if np.isfinite(a) and np.isfinite(b) and b > 0 else np.nan
+
+
+def synthesis_tasks(ctx: CaseContext) -> tuple[list, list]:
+    """The LMI/Riccati pairs of the reference problems and of the size sweep: ``(table, sizes)``,
+    each a list of ``(label, norm or n, lmi task, riccati task)``."""
     from synthesis.reference import random_plant
 
+    table = [(name, norm, _task(name, norm, plant, "lmi"), _task(name, norm, plant, "riccati"))
+             for name, norm, plant in _problems(ctx)]
     sizes = (4, 8, 16, 24, 32, 40) if ctx.full else (4, 8, 12, 16)
-    rows = []
     rng = np.random.default_rng(ctx.seed + 1)
+    sweep = []
     for n in sizes:
-        P, ny, nu = random_plant(n, rng, nw=2, nz=2)
-        ctx.log(f"size sweep n={n}")
-        g_l, st_l, t_l = _run_one("hinf", P, ny, nu, "lmi")
-        g_r, st_r, t_r = _run_one("hinf", P, ny, nu, "riccati")
-        rel = abs(g_l - g_r) / g_r if np.isfinite(g_l) and np.isfinite(g_r) and g_r > 0 else np.nan
-        rows.append([n, g_l, g_r, rel, st_l, t_l, t_r, t_l / t_r])
+        plant = random_plant(n, rng, nw=2, nz=2)
+        sweep.append((f"random n={n}", n, _task(f"random n={n}", "hinf", plant, "lmi"),
+                      _task(f"random n={n}", "hinf", plant, "riccati")))
+    return table, sweep
+
+
+def _synthesis_table(sweep: Sweep, pairs) -> str:
+    rows = []
+    for name, norm, lmi, ric in pairs:
+        g_l, st_l, t_l, g_r, st_r, t_r, rel = _pair(sweep, lmi, ric)
+        rows.append([name, norm, g_l, g_r, rel, st_l, st_r, t_l, t_r, _ratio(t_l, t_r)])
+    header = ["problem", "norm", "γ LMI", "γ Riccati", "rel. diff", "LMI status", "Riccati status",
+              "LMI s", "Riccati s", "LMI/Riccati time"]
+    return md_table(header, rows, digits=8)
+
+
+def _size_sweep(sweep: Sweep, pairs) -> tuple[str, list]:
+    rows = []
+    for _, n, lmi, ric in pairs:
+        g_l, st_l, t_l, g_r, st_r, t_r, rel = _pair(sweep, lmi, ric)
+        rows.append([n, g_l, g_r, rel, st_l, t_l, t_r, _ratio(t_l, t_r)])
     header = ["states n", "γ LMI", "γ Riccati", "rel. diff", "LMI status", "LMI s", "Riccati s", "time ratio"]
     text = md_table(header, rows, digits=7)
     ts = np.array([[r[0], r[5], r[6]] for r in rows], float)
-    ok = np.all(ts[:, 1:] > 0)
+    ok = np.all(np.isfinite(ts)) and np.all(ts[:, 1:] > 0)
     if ok and len(ts) >= 3:
         sl = np.polyfit(np.log(ts[:, 0]), np.log(ts[:, 1]), 1)[0]
         sr = np.polyfit(np.log(ts[:, 0]), np.log(ts[:, 2]), 1)[0]
@@ -110,16 +150,21 @@ def _figure(ctx: CaseContext, sweep_rows) -> str:
 
 
 def run(ctx: CaseContext) -> Section:
-    table, _ = _synthesis_table(ctx)
-    sweep, sweep_rows = _size_sweep(ctx)
+    pairs, size_pairs = synthesis_tasks(ctx)
+    # the size sweep's largest plants first: the sweep ends sooner when the long cells start early
+    tasks = [t for p in reversed(size_pairs) for t in p[2:]] + [t for p in pairs for t in p[2:]]
+    sweep = case_sweep(ctx, "compare_solvers", tasks, limit=LIMIT)
+    table = _synthesis_table(sweep, pairs)
+    text, sweep_rows = _size_sweep(sweep, size_pairs)
     figs = [_figure(ctx, sweep_rows)]
     parts = [
         "### H∞ / H2 synthesis: LMI versus Riccati",
         "γ is the closed-loop norm of the returned controller re-evaluated by SLICOT AB13DD/AB13BD "
-        "(∞ when the certificate fails); rel. diff = |γ_LMI − γ_Riccati| / γ_Riccati.",
+        "(∞ when the certificate fails); rel. diff = |γ_LMI − γ_Riccati| / γ_Riccati. Each cell is a task of "
+        "one sweep (`compare_solvers.jsonl` in the report folder; a second run resumes): " + sweep.summary(),
         table,
         "### Size sweep (random regular plants, H∞)",
-        sweep,
+        text,
     ]
     for mod in SUB_BENCHMARKS:
         try:

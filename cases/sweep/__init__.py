@@ -3,6 +3,7 @@
 * :class:`Task` — one cell, hashed by its inputs (:mod:`.task`);
 * :func:`run_sweep` — run a list of tasks on a local or existing Dask cluster, or serially, appending
   each :class:`Record` to a JSON-lines results file as it arrives and resuming from it (:mod:`.runner`);
+* :func:`case_sweep` — a case's sweep into its results file in the report folder (:mod:`.case`);
 * :class:`Sandbox` — the killable child process that enforces each task's time limit (:mod:`.sandbox`);
 * :func:`read_results` — the records of a results file, corrupt lines detected (:mod:`.results`);
 * :func:`open_client` — a Dask client on a local cluster or an existing scheduler (:mod:`.cluster`);
@@ -25,7 +26,7 @@ _NAMES = {
     "Sandbox": "sandbox", "run_in_sandbox": "sandbox",
     "open_client": "cluster", "default_workers": "cluster",
     "Progress": "progress",
-    "Sweep": "runner", "run_sweep": "runner", "code_version": "runner",
+    "Sweep": "runner", "run_sweep": "runner", "code_version": "runner", "case_sweep": "case",
     "MonteCarloBound": "montecarlo", "monte_carlo_tasks": "montecarlo", "monte_carlo_summary": "montecarlo",
     "sample_members": "members", "monte_carlo_row": "members",
 }

@@ -7,8 +7,9 @@ one at a time, until the pipe closes:
 ``("import", module)``  → ``("ready",)``: import the row function's module before the clock starts;
 ``("run", task)``       → ``("ok", row, seconds)`` or ``("error", reason, traceback, seconds)``.
 
-A message is an 8-byte big-endian length followed by a pickle; both ends are this program's own
-processes.  The child ignores SIGINT (the parent decides what a Ctrl-C stops) and exits when its
+A message is an 8-byte big-endian length followed by a pickle (written by cloudpickle, which
+also handles the lambdas python-control keeps inside some systems); both ends are this program's
+own processes.  The child ignores SIGINT (the parent decides what a Ctrl-C stops) and exits when its
 parent goes away, so a killed worker leaves no solver running behind it.
 """
 
@@ -24,6 +25,8 @@ import threading
 import time
 import traceback
 
+import cloudpickle
+
 # imported before the first request is answered, so that unpickling a task (numpy, python-control)
 # is not charged to the first task's time limit
 from cases.sweep.task import Task  # noqa: F401
@@ -35,7 +38,7 @@ _HEADER = struct.Struct(">Q")
 
 def send(fh, msg) -> None:
     """Write one framed message to the binary file ``fh`` and flush it."""
-    payload = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
+    payload = cloudpickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
     fh.write(_HEADER.pack(len(payload)) + payload)
     fh.flush()
 

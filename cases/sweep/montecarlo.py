@@ -63,7 +63,8 @@ class MonteCarloBound:
     grid (a lower bound on ``J_WC``), at ``peak_omega`` (rad/s); ``J_wc``, ``J_wc_lower``: the bound's
     upper and lower peaks; ``violations``: frequencies where a member exceeds the per-frequency
     upper bound by more than ``rtol`` (a correct bound has none); ``max_excess``: the largest
-    ``sampled / upper − 1`` over the grid (≤ 0 when the bound holds); ``holds``: no violations.
+    ``sampled / upper − 1`` over the grid (≤ 0 when the bound holds); ``holds``: no violations;
+    ``sampled``: the per-frequency maximum over the members, shape (n_freq,).
     """
 
     samples: int
@@ -74,6 +75,7 @@ class MonteCarloBound:
     violations: int
     max_excess: float
     rtol: float
+    sampled: np.ndarray
 
     @property
     def holds(self) -> bool:
@@ -96,4 +98,5 @@ def monte_carlo_summary(rows: list[dict], bound: WorstCasePerformance, rtol: flo
     k = int(np.argmax(best))
     return MonteCarloBound(samples=int(sum(r["samples"] for r in rows)), sampled_peak=float(best[k]),
                            peak_omega=float(bound.omega[k]), J_wc=bound.J_wc, J_wc_lower=bound.J_wc_lower,
-                           violations=int(np.sum(excess > rtol)), max_excess=float(np.max(excess)), rtol=rtol)
+                           violations=int(np.sum(excess > rtol)), max_excess=float(np.max(excess)), rtol=rtol,
+                           sampled=best)

@@ -1,0 +1,132 @@
+"""compleib: H∞ synthesis on the COMPleib plants (Leibfritz 2005) by Riccati and LMI, per SDP solver.
+
+Per plant: the state dimension n, whether the Riccati assumptions hold (regular) or which fails
+(singular), and per method and solver the achieved γ (AB13DD on the returned controller), the
+proven optimality gap where the result carries one, and the seconds; then Dolan–Moré performance
+profiles of accuracy (γ against the best γ found for the plant) and time.
+
+Quick: the plants with n ≤ 20, Riccati and the LMI with the default solver (Clarabel).  ``--full``:
+every plant, and the LMI also with each optional SDP solver that is installed (SCS, CVXOPT, SDPA;
+MOSEK only with a licence).  Every cell is a task of one sweep (``cases.sweep``): its rows go to
+``compleib.jsonl`` in the report folder as they finish, and a second run resumes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._report import CaseContext, Section, fmt, md_table, save_figure
+from ..sweep import DONE, TIMEOUT, Task, case_sweep
+from .plants import load_plant, plant_names, regularity
+from .profile import plot_profiles
+from .rows import DEFAULT_SOLVER
+from .solvers import optional_solvers
+
+NAME = "compleib"
+
+QUICK_MAX_STATES = 20
+EPS = 1e-5                       # regularisation of singular plants for the Riccati column
+LIMIT = {False: 300.0, True: 1800.0}   # seconds per task, quick / full
+
+
+def _columns(full: bool) -> list[tuple[str, str]]:
+    """(method, solver) pairs, Riccati first."""
+    solvers = [DEFAULT_SOLVER] + (optional_solvers() if full else [])
+    return [("riccati", "")] + [("lmi", s) for s in solvers]
+
+
+def _column_label(method: str, solver: str) -> str:
+    if method == "riccati":
+        return "Riccati"
+    return f"LMI {solver}" + (" (default)" if solver == DEFAULT_SOLVER else "")
+
+
+def plant_tasks(names, columns, eps: float = EPS) -> list[Task]:
+    """One task per plant and (method, solver), the largest plants first (shortest sweep)."""
+    plants = {nm: load_plant(nm) for nm in names}
+    order = sorted(names, key=lambda nm: -plants[nm][0].nstates)
+    return [Task("cases.compleib.rows:hinf_row", nm, "hinf", method, solver, settings={"eps": eps},
+                 data=plants[nm]) for nm in order for method, solver in columns]
+
+
+def _gamma_cell(rec) -> str:
+    if rec is None:
+        return "not run"
+    if rec.outcome == TIMEOUT:
+        return f"timeout ({fmt(rec.limit, 3)} s)"
+    if rec.outcome != DONE:
+        return "failed: " + (rec.reason or "").splitlines()[0][:60]
+    row = rec.row
+    if row["refused"]:
+        return "refused: " + row["refused"].split(" ")[0] + (" (even regularised)" if row["regularized"] else "")
+    if not row["certified"]:
+        return f"no certified controller ({row['status']})"
+    text = fmt(row["gamma"], 7)
+    if row["regularized"]:
+        text += " (reg.)"
+    if row["status"] not in ("optimal", "success"):
+        text += f" ({row['status']})"
+    return text
+
+
+def _cost(rec, field: str) -> float:
+    ok = rec is not None and rec.outcome == DONE and rec.row["certified"] and rec.row[field] is not None
+    return float(rec.row[field]) if ok else np.inf
+
+
+def run(ctx: CaseContext) -> Section:
+    names = [nm for nm in plant_names()
+             if ctx.full or load_plant(nm)[0].nstates <= QUICK_MAX_STATES]
+    columns = _columns(ctx.full)
+    tasks = plant_tasks(names, columns)
+    sweep = case_sweep(ctx, NAME, tasks, limit=LIMIT[ctx.full])
+    by_cell = {(t.plant, t.method, t.solver): sweep.record(t) for t in tasks}
+
+    header = ["plant", "n", "nw, nu, nz, ny", "Riccati assumptions"]
+    for m, s in columns:
+        lab = _column_label(m, s)
+        header += [f"γ {lab}", f"gap {lab}", f"s {lab}"]
+    rows, gam, sec = [], [], []
+    for nm in names:
+        P, ny, nu = load_plant(nm)
+        reg = regularity(P, ny, nu)
+        row = [nm, P.nstates, f"{P.ninputs - nu}, {nu}, {P.noutputs - ny}, {ny}", reg.label]
+        for m, s in columns:
+            rec = by_cell[(nm, m, s)]
+            done = rec is not None and rec.outcome == DONE
+            row += [_gamma_cell(rec), rec.row["gap"] if done else None, rec.row["seconds"] if done else None]
+        rows.append(row)
+        gam.append([_cost(by_cell[(nm, m, s)], "gamma") for m, s in columns])
+        sec.append([_cost(by_cell[(nm, m, s)], "seconds") for m, s in columns])
+    gam, sec = np.array(gam), np.array(sec)
+    labels = [_column_label(m, s) for m, s in columns]
+
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    plot_profiles(axes[0], gam, labels, excess=True, title="accuracy: achieved γ vs the best γ per plant")
+    plot_profiles(axes[1], sec, labels, title="time: seconds vs the fastest per plant")
+    fig_name = "compleib_profiles.png"
+    save_figure(fig, ctx.figure_path(fig_name))
+
+    solved = np.isfinite(gam).sum(axis=0)
+    best = np.nanmin(np.where(np.isfinite(gam), gam, np.nan), axis=1) if len(gam) else np.zeros(0)
+    within = [int(np.sum(np.isfinite(gam[:, k]) & (gam[:, k] <= best * (1 + 1e-4)))) for k in range(len(labels))]
+    summary = md_table(["method / solver", "plants certified", "within 1e-4 of the best γ", "total seconds"],
+                       [[lab, f"{solved[k]}/{len(names)}", f"{within[k]}/{len(names)}",
+                         float(np.sum(sec[:, k][np.isfinite(sec[:, k])]))] for k, lab in enumerate(labels)])
+    scope = ("all plants" if ctx.full else f"plants with n ≤ {QUICK_MAX_STATES}") + \
+        f"; columns: {', '.join(labels)}"
+    notes = (f"COMPleib 1.1 plants shipped in `cases/data/compleib` ({scope}). γ: closed-loop H∞ norm of the "
+             "returned controller re-evaluated by SLICOT AB13DD; cells without a certified controller say why. "
+             f"Singular plants: the Riccati column is the ε-regularised problem's value, **(reg.)** "
+             f"(ε = {EPS:g}: extra outputs ε·u and extra measurement noise ε·v), an upper bound on the plant's "
+             "optimum; 'refused' names the assumption that fails even then. gap: γ/γ_lower − 1 where the result "
+             "carries a proven lower bound (— otherwise). s: the synthesis's own wall time. Clarabel runs with "
+             "the project's tolerances (1e-9); optional solvers with their own defaults. Sweep: "
+             + sweep.summary())
+    md = "\n\n".join([notes, md_table(header, rows, digits=7), summary,
+                      "Performance profiles (Dolan & Moré 2002): for each column the fraction of plants whose γ "
+                      "(left) or time (right) is within a factor τ of the best column on that plant; failures "
+                      "never count."])
+    return Section("COMPleib: Riccati vs LMI per SDP solver", md, (fig_name,))

@@ -1,0 +1,56 @@
+"""The row of one COMPleib cell: ``hinfsyn`` on one plant by one method and solver (run in a sweep worker).
+
+For the Riccati method on a singular plant the row is that of the ε-regularised plant
+(:func:`cases.compleib.plants.regularized_plant`), marked ``regularized``; its γ is the
+regularised problem's, an upper bound on the plant's optimum.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+from synthesis.assumptions import AssumptionError
+from synthesis.hinf import hinfsyn
+
+from .plants import regularity, regularized_plant
+
+__all__ = ["hinf_row", "DEFAULT_SOLVER"]
+
+#: the LMI's default solver (``solver=None`` in ``hinfsyn``: Clarabel with the project's tolerances)
+DEFAULT_SOLVER = "CLARABEL"
+
+
+def _finite_or_none(x):
+    x = None if x is None else float(x)
+    return x if x is None or math.isfinite(x) else None
+
+
+def hinf_row(task) -> dict:
+    """Row of ``hinfsyn(P, nmeas, ncon, method=task.method, solver=task.solver)``.
+
+    ``task.data``: ``(P, nmeas, ncon)``; settings: ``eps`` (regularisation of singular plants for
+    the Riccati method).  Row: ``gamma`` (achieved, ``None`` if none certified), ``gamma_lower`` and
+    ``gap`` when the result carries them, ``status``, ``certified``, ``seconds`` (the synthesis's
+    own wall time), ``regularized``, and ``refused`` (the assumption that stopped the method) or
+    ``None``.
+    """
+    P, nmeas, ncon = task.data
+    regularized = False
+    if task.method == "riccati" and not regularity(P, nmeas, ncon).regular:
+        P, nmeas, ncon = regularized_plant(P, nmeas, ncon, task.options["eps"])
+        regularized = True
+    solver = None if task.solver in ("", DEFAULT_SOLVER) else task.solver
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = hinfsyn(P, nmeas, ncon, method=task.method, solver=solver)
+    except AssumptionError as exc:
+        return {"gamma": None, "gamma_lower": None, "gap": None, "status": "refused", "certified": False,
+                "seconds": None, "regularized": regularized, "refused": str(exc)}
+    certified = bool(r.certificate.passed)
+    return {"gamma": _finite_or_none(r.gamma) if certified else None,
+            "gamma_lower": _finite_or_none(getattr(r, "gamma_lower", None)),
+            "gap": _finite_or_none(getattr(r, "gap", None)),
+            "status": str(r.status), "certified": certified, "seconds": float(r.seconds),
+            "regularized": regularized, "refused": None}
