@@ -9,6 +9,7 @@ compared (γ equal to rounding), so the speed-up is for the same answers.  Runs 
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -53,23 +54,28 @@ def run(ctx: CaseContext) -> Section:
     rows = []
     with tempfile.TemporaryDirectory(prefix="sweep-speedup-") as tmp:
         for label, tasks, limit in _sweeps(ctx):
-            times, results = {}, {}
+            times, results, load = {}, {}, []
             for mode, n in (("serial", 0), (f"{workers} workers", workers)):
                 ctx.log(f"{label}: {len(tasks)} tasks, {mode}")
+                load.append(os.getloadavg()[0])
                 t0 = time.perf_counter()
                 sw = run_sweep(tasks, Path(tmp) / f"{label[:12]}-{n}.jsonl", workers=n, limit=limit,
                                progress=False, label=f"{label} / {mode}")
                 times[mode] = time.perf_counter() - t0
                 results[mode] = sw
+            load.append(os.getloadavg()[0])
             serial, par = results["serial"], results[f"{workers} workers"]
             cpu = sum(r.seconds for r in serial.records.values())
             rows.append([label, len(tasks), times["serial"], times[f"{workers} workers"],
                          times["serial"] / times[f"{workers} workers"], cpu,
                          _max_rel_diff([serial.row(t) for t in tasks], [par.row(t) for t in tasks]),
-                         f"{dict(serial.counts())} / {dict(par.counts())}"])
+                         f"{dict(serial.counts())} / {dict(par.counts())}",
+                         " → ".join(f"{x:.1f}" for x in load)])
     table = md_table(["sweep", "tasks", "serial s", f"{workers} workers s", "speed-up", "Σ task s (serial)",
-                      "max rel. Δγ", "outcomes serial / parallel"], rows, digits=4)
+                      "max rel. Δγ", "outcomes serial / parallel", "load average (1 min)"], rows, digits=4)
     md = (__doc__.split("\n\n", 1)[1].strip() + "\n\n" + table +
           "\n\nΣ task s is the sum of the tasks' own wall times in the serial run; the ideal 2-worker time "
-          "is about half of it plus the cluster's start-up, and no less than the longest task.")
+          "is about half of it plus the cluster's start-up, and no less than the longest task. The machine's "
+          "1-minute load average before, between and after the two runs says how much else was running "
+          "(on a shared machine the ratio is only as good as that).")
     return Section("Sweep speed-up: serial vs Dask workers", md)

@@ -4,7 +4,8 @@
 already there, runs the rest on a local cluster (one worker process per core; ``workers=N``), on an
 existing cluster (``scheduler="tcp://host:8786"``, unchanged) or serially in one sandboxed process
 (``workers=0``), and appends each record the moment it comes back.  Killing the sweep at any point
-loses at most the tasks that were running; running it again resumes.  Tables are built from the
+(Ctrl-C stops it after closing the file and the cluster) loses at most the tasks that were
+running; running it again resumes.  Tables are built from the
 returned :class:`Sweep`, which holds what the file holds for these tasks — a partial sweep gives a
 partial table.
 
@@ -70,11 +71,11 @@ def reusable(rec: Record | None, limit: float | None, rerun: Iterable[str] = ())
 class Sweep:
     """A sweep's tasks and the records the results file holds for them.
 
-    ``records``: key → :class:`Record` (tasks without a record were not run, e.g. after an
-    interrupt); ``ran``/``reused``: records made now / taken from the file; ``dropped``: corrupt or
+    ``records``: key → :class:`Record` (every task has one after a completed run; a table built from
+    a results file of an interrupted run has gaps); ``ran``/``reused``: records made now / taken from the file; ``dropped``: corrupt or
     truncated lines found in the file (their tasks were re-run); ``seconds``: wall time of this call
     (cluster start-up included); ``where``: ``"serial"``, ``"local cluster, N workers"`` or the
-    scheduler address; ``interrupted``: stopped by Ctrl-C before the end.
+    scheduler address.
     """
 
     label: str
@@ -86,7 +87,6 @@ class Sweep:
     dropped: tuple = ()
     seconds: float = 0.0
     where: str = ""
-    interrupted: bool = False
 
     def record(self, task: Task) -> Record | None:
         return self.records.get(task.key)
@@ -111,8 +111,6 @@ class Sweep:
                 f"{format_seconds(self.seconds)}), {self.reused} reused from `{self.path.name}`")
         if self.dropped:
             text += f"; {len(self.dropped)} corrupt or truncated line(s) dropped and re-run"
-        if self.interrupted:
-            text += "; interrupted"
         return text + "."
 
 
@@ -185,7 +183,6 @@ def run_sweep(tasks: Iterable[Task], path, *, label: str | None = None, workers:
         todo = [t for t in tasks if not reusable(found.get(t.key), limit, rerun)]
         reused = len(tasks) - len(todo)
         records = {t.key: found[t.key] for t in tasks if t.key in found}
-        interrupted = False
         ran = 0
 
         def keep(rec: Record) -> None:
@@ -209,11 +206,8 @@ def run_sweep(tasks: Iterable[Task], path, *, label: str | None = None, workers:
             bar = make_bar(1)
             if bar and todo:
                 bar.start()
-            try:
-                for t in todo:
-                    keep(run_in_sandbox(t, limit))
-            except KeyboardInterrupt:
-                interrupted = True
+            for t in todo:
+                keep(run_in_sandbox(t, limit))
         elif todo:
             with nullcontext(client) if client is not None else open_client(workers, scheduler) as cl:
                 slots = client_slots(cl)
@@ -234,14 +228,15 @@ def run_sweep(tasks: Iterable[Task], path, *, label: str | None = None, workers:
                                          reason=f"{type(exc).__name__}: {exc}", limit=limit)
                         keep(rec)
                 except KeyboardInterrupt:
-                    interrupted = True
+                    # what finished is on disk; the next run resumes from it
                     cl.cancel(list(futures))
+                    raise
         else:
             where, bar = "nothing to run", None
         if bar and todo:
             bar.close()
-    sweep = Sweep(label, tasks, records, Path(path), ran=ran, reused=reused, dropped=out.loaded.bad_lines, seconds=time.perf_counter() - t_start,
-                  where=where, interrupted=interrupted)
+    sweep = Sweep(label, tasks, records, Path(path), ran=ran, reused=reused, dropped=out.loaded.bad_lines,
+                  seconds=time.perf_counter() - t_start, where=where)
     if log is not None:
         log(f"sweep {label}: {sweep.summary()}")
     return sweep
