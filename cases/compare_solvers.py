@@ -63,7 +63,7 @@ def synthesis_row(task) -> dict:
 
 
 def _task(label: str, norm: str, plant, method: str) -> Task:
-    return Task("cases.compare_solvers:synthesis_row", label, norm, method, settings={}, data=plant)
+    return Task("cases.compare_solvers:synthesis_row", label, norm, method, data=plant)
 
 
 def _cell(sweep: Sweep, task: Task) -> tuple[float, str, float]:
@@ -103,6 +103,12 @@ def synthesis_tasks(ctx: CaseContext) -> tuple[list, list]:
         sweep.append((f"random n={n}", n, _task(f"random n={n}", "hinf", plant, "lmi"),
                       _task(f"random n={n}", "hinf", plant, "riccati")))
     return table, sweep
+
+
+def sweep_tasks(pairs, size_pairs) -> list[Task]:
+    """All cells as one sweep, the size sweep's largest plants first (the sweep ends sooner when the
+    long cells start early)."""
+    return [t for p in reversed(size_pairs) for t in p[2:]] + [t for p in pairs for t in p[2:]]
 
 
 def _synthesis_table(sweep: Sweep, pairs) -> str:
@@ -151,9 +157,7 @@ def _figure(ctx: CaseContext, sweep_rows) -> str:
 
 def run(ctx: CaseContext) -> Section:
     pairs, size_pairs = synthesis_tasks(ctx)
-    # the size sweep's largest plants first: the sweep ends sooner when the long cells start early
-    tasks = [t for p in reversed(size_pairs) for t in p[2:]] + [t for p in pairs for t in p[2:]]
-    sweep = case_sweep(ctx, "compare_solvers", tasks, limit=LIMIT)
+    sweep = case_sweep(ctx, "compare_solvers", sweep_tasks(pairs, size_pairs), limit=LIMIT)
     table = _synthesis_table(sweep, pairs)
     text, sweep_rows = _size_sweep(sweep, size_pairs)
     figs = [_figure(ctx, sweep_rows)]

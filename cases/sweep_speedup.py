@@ -25,14 +25,11 @@ NAME = "sweep-speedup"
 def _sweeps(ctx: CaseContext):
     from . import compare_solvers, compleib
 
-    pairs, size_pairs = compare_solvers.synthesis_tasks(ctx)
-    yield ("compare-solvers H∞/H2 cells (quick)",
-           [t for p in reversed(size_pairs) for t in p[2:]] + [t for p in pairs for t in p[2:]],
-           compare_solvers.LIMIT)
     quick = CaseContext(out=ctx.out, full=False, seed=ctx.seed)
-    names = [nm for nm in compleib.plant_names()
-             if compleib.load_plant(nm)[0].nstates <= compleib.QUICK_MAX_STATES]
-    yield "compleib (quick)", compleib.plant_tasks(names, compleib._columns(quick.full)), compleib.LIMIT[False]
+    yield ("compare-solvers H∞/H2 cells (quick)", compare_solvers.sweep_tasks(*compare_solvers.synthesis_tasks(quick)),
+           compare_solvers.LIMIT)
+    yield ("compleib (quick)", compleib.plant_tasks(compleib.case_plants(False), compleib.columns(False)),
+           compleib.LIMIT[False])
 
 
 def _max_rel_diff(a, b) -> float:

@@ -65,6 +65,14 @@ def test_run_sweep_bad_input(tmp_path):
         run_sweep(_squares(1), tmp_path / "r.jsonl", scheduler="localhost")
 
 
+def test_unimportable_row_function_is_a_failed_row(tmp_path):
+    sw = run_sweep([Task("no_such_module_here:row", "p")] + _squares(1), tmp_path / "r.jsonl", workers=0,
+                   progress=False)
+    rec = sw.record(sw.tasks[0])
+    assert rec.outcome == FAILED and rec.reason.startswith("importing no_such_module_here: ModuleNotFoundError")
+    assert sw.row(sw.tasks[1]) == {"y": 0}
+
+
 def test_second_writer_is_refused(tmp_path):
     with ResultsWriter(tmp_path / "r.jsonl"):
         with pytest.raises(RuntimeError, match="another sweep is writing"):

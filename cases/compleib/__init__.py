@@ -26,27 +26,33 @@ NAME = "compleib"
 
 QUICK_MAX_STATES = 20
 EPS = 1e-5                       # regularisation of singular plants for the Riccati column
-LIMIT = {False: 300.0, True: 1800.0}   # seconds per task, quick / full
+LIMIT = {False: 600.0, True: 1800.0}   # seconds per task, quick / full
 
 
-def _columns(full: bool) -> list[tuple[str, str]]:
-    """(method, solver) pairs, Riccati first."""
+def columns(full: bool) -> list[tuple[str, str]]:
+    """(method, solver) pairs of the quick or full table, Riccati first."""
     solvers = [DEFAULT_SOLVER] + (optional_solvers() if full else [])
     return [("riccati", "")] + [("lmi", s) for s in solvers]
 
 
 def _column_label(method: str, solver: str) -> str:
     if method == "riccati":
-        return "Riccati"
+        return "Riccati (reg. where singular)"
     return f"LMI {solver}" + (" (default)" if solver == DEFAULT_SOLVER else "")
 
 
-def plant_tasks(names, columns, eps: float = EPS) -> list[Task]:
-    """One task per plant and (method, solver), the largest plants first (shortest sweep)."""
+def case_plants(full: bool) -> list[str]:
+    """The plants of the quick (n ≤ 20) or full table."""
+    return [nm for nm in plant_names() if full or load_plant(nm)[0].nstates <= QUICK_MAX_STATES]
+
+
+def plant_tasks(names, cols, eps: float = EPS) -> list[Task]:
+    """One task per plant and (method, solver) in ``cols``, the largest plants first (the sweep
+    ends sooner when the long cells start early)."""
     plants = {nm: load_plant(nm) for nm in names}
     order = sorted(names, key=lambda nm: -plants[nm][0].nstates)
     return [Task("cases.compleib.rows:hinf_row", nm, "hinf", method, solver, settings={"eps": eps},
-                 data=plants[nm]) for nm in order for method, solver in columns]
+                 data=plants[nm]) for nm in order for method, solver in cols]
 
 
 def _gamma_cell(rec) -> str:
@@ -58,9 +64,9 @@ def _gamma_cell(rec) -> str:
         return "failed: " + (rec.reason or "").splitlines()[0][:60]
     row = rec.row
     if row["refused"]:
-        return "refused: " + row["refused"].split(" ")[0] + (" (even regularised)" if row["regularized"] else "")
+        return "refused: " + row["refused"].split(":")[0][:40] + (" (even regularised)" if row["regularized"] else "")
     if not row["certified"]:
-        return f"no certified controller ({row['status']})"
+        return f"no certified controller ({row['status'][:40]})"
     text = fmt(row["gamma"], 7)
     if row["regularized"]:
         text += " (reg.)"
@@ -75,31 +81,31 @@ def _cost(rec, field: str) -> float:
 
 
 def run(ctx: CaseContext) -> Section:
-    names = [nm for nm in plant_names()
-             if ctx.full or load_plant(nm)[0].nstates <= QUICK_MAX_STATES]
-    columns = _columns(ctx.full)
-    tasks = plant_tasks(names, columns)
+    names = case_plants(ctx.full)
+    cols = columns(ctx.full)
+    tasks = plant_tasks(names, cols)
     sweep = case_sweep(ctx, NAME, tasks, limit=LIMIT[ctx.full])
     by_cell = {(t.plant, t.method, t.solver): sweep.record(t) for t in tasks}
 
-    header = ["plant", "n", "nw, nu, nz, ny", "Riccati assumptions"]
-    for m, s in columns:
+    header = ["plant", "n", "nw, nu, nz, ny", "rank D12, D21", "Riccati assumptions"]
+    for m, s in cols:
         lab = _column_label(m, s)
         header += [f"γ {lab}", f"gap {lab}", f"s {lab}"]
     rows, gam, sec = [], [], []
     for nm in names:
         P, ny, nu = load_plant(nm)
         reg = regularity(P, ny, nu)
-        row = [nm, P.nstates, f"{P.ninputs - nu}, {nu}, {P.noutputs - ny}, {ny}", reg.label]
-        for m, s in columns:
+        row = [nm, P.nstates, f"{P.ninputs - nu}, {nu}, {P.noutputs - ny}, {ny}",
+               f"{reg.rank_d12}/{reg.ncon}, {reg.rank_d21}/{reg.nmeas}", reg.label]
+        for m, s in cols:
             rec = by_cell[(nm, m, s)]
             done = rec is not None and rec.outcome == DONE
             row += [_gamma_cell(rec), rec.row["gap"] if done else None, rec.row["seconds"] if done else None]
         rows.append(row)
-        gam.append([_cost(by_cell[(nm, m, s)], "gamma") for m, s in columns])
-        sec.append([_cost(by_cell[(nm, m, s)], "seconds") for m, s in columns])
+        gam.append([_cost(by_cell[(nm, m, s)], "gamma") for m, s in cols])
+        sec.append([_cost(by_cell[(nm, m, s)], "seconds") for m, s in cols])
     gam, sec = np.array(gam), np.array(sec)
-    labels = [_column_label(m, s) for m, s in columns]
+    labels = [_column_label(m, s) for m, s in cols]
 
     import matplotlib.pyplot as plt
 
@@ -110,7 +116,7 @@ def run(ctx: CaseContext) -> Section:
     save_figure(fig, ctx.figure_path(fig_name))
 
     solved = np.isfinite(gam).sum(axis=0)
-    best = np.nanmin(np.where(np.isfinite(gam), gam, np.nan), axis=1) if len(gam) else np.zeros(0)
+    best = gam.min(axis=1) if gam.size else np.zeros(0)      # inf where no column certified a controller
     within = [int(np.sum(np.isfinite(gam[:, k]) & (gam[:, k] <= best * (1 + 1e-4)))) for k in range(len(labels))]
     summary = md_table(["method / solver", "plants certified", "within 1e-4 of the best γ", "total seconds"],
                        [[lab, f"{solved[k]}/{len(names)}", f"{within[k]}/{len(names)}",

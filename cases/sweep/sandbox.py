@@ -149,17 +149,20 @@ class Sandbox:
         base = dict(key=task.key, task=task.describe(), limit=limit, worker=self.name)
         while True:
             t0 = time.perf_counter()
+            phase = "import"
             try:
                 ready = self._request(("import", module), IMPORT_LIMIT)
                 if ready[0] == "error":
                     return Record(outcome=FAILED, reason=f"importing {module}: {ready[1]}", attempts=len(deaths) + 1,
                                   seconds=time.perf_counter() - t0, finished=_now(), **base)
-                t0 = time.perf_counter()
+                t0, phase = time.perf_counter(), "run"
                 reply = self._request(("run", task), limit)
             except _Timeout:
                 self.kill()
-                return Record(outcome=TIMEOUT, reason=f"no result within {limit:g} s; process killed",
-                              seconds=time.perf_counter() - t0, attempts=len(deaths) + 1, finished=_now(), **base)
+                why = (f"no result within {limit:g} s; process killed" if phase == "run" else
+                       f"starting the process and importing {module} took over {IMPORT_LIMIT:g} s; process killed")
+                return Record(outcome=TIMEOUT, reason=why, seconds=time.perf_counter() - t0,
+                              attempts=len(deaths) + 1, finished=_now(), **base)
             except _Died as exc:
                 deaths.append(str(exc))
                 if len(deaths) < 2:
