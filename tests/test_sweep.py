@@ -95,6 +95,13 @@ def test_cluster_equals_serial_and_resumes_without_recomputing(client, tmp_path)
     assert len((tmp_path / "par.jsonl").read_text().splitlines()) == 6
 
 
+def test_existing_scheduler_runs_the_same_sweep(client, tmp_path):
+    addr = client.scheduler.address
+    sw = run_sweep(_squares(3), tmp_path / "r.jsonl", scheduler=addr, progress=False)
+    assert _rows(sw) == [{"y": i * i} for i in range(3)]
+    assert sw.where == f"scheduler {addr}" and {r.worker for r in sw.records.values()} <= set(client.nthreads())
+
+
 def test_timeout_row_and_the_sweep_goes_on(client, tmp_path):
     tasks = [Task("sweep_rows:sleep", "slow", settings={"seconds": 60})] + _squares(3)
     sw = run_sweep(tasks, tmp_path / "r.jsonl", client=client, limit=1.5, progress=False)
