@@ -1,6 +1,6 @@
 """The child process of a :class:`~cases.sweep.sandbox.Sandbox`, and the message framing both ends use.
 
-Run as ``python -m cases.sweep.child FD_IN FD_OUT``: it reads requests from ``FD_IN`` and answers
+Run as ``python -m cases.sweep.child FD_IN FD_OUT PARENT_PID``: it reads requests from ``FD_IN`` and answers
 on ``FD_OUT`` (dedicated pipes, so whatever a row function prints cannot corrupt the protocol),
 one at a time, until the pipe closes:
 
@@ -9,12 +9,16 @@ one at a time, until the pipe closes:
 
 A message is an 8-byte big-endian length followed by a pickle (written by cloudpickle, which
 also handles the lambdas python-control keeps inside some systems); both ends are this program's
-own processes.  The child ignores SIGINT (the parent decides what a Ctrl-C stops) and exits when its
-parent goes away, so a killed worker leaves no solver running behind it.
+own processes.  The child ignores SIGINT (the parent decides what a Ctrl-C stops) and dies with its
+parent — by the kernel's parent-death signal on Linux, which reaches it even inside a C routine that
+never returns to Python, and by a watchdog thread elsewhere — so a killed worker leaves no solver
+running behind it.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import importlib
 import os
 import pickle
@@ -64,10 +68,23 @@ def _watch_parent(ppid: int) -> None:
             os._exit(3)
 
 
+def _die_with_parent(ppid: int) -> None:
+    """SIGKILL this process when the thread that started it ends (Linux ``PR_SET_PDEATHSIG``); a
+    watchdog thread where that is not available."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+            if os.getppid() != ppid:      # the parent died before the signal was armed
+                os._exit(3)
+            return
+    threading.Thread(target=_watch_parent, args=(ppid,), daemon=True).start()
+
+
 def main(argv: list[str]) -> int:
-    fd_in, fd_out = int(argv[0]), int(argv[1])
+    fd_in, fd_out, ppid = int(argv[0]), int(argv[1]), int(argv[2])
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+    _die_with_parent(ppid)
     rfile, wfile = os.fdopen(fd_in, "rb"), os.fdopen(fd_out, "wb")
     while True:
         try:

@@ -82,9 +82,14 @@ class Sandbox:
         # the child must import what this process imports, even when it was run from a source tree
         path = [p for p in sys.path if p] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
         env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(path))
+        # its own session: a task process is a scheduling unit of its own (with Linux's autogroup
+        # scheduling, all processes of one session share one CPU share, so workers started from one
+        # shell would together get no more CPU than a single process while other sessions are busy),
+        # and a Ctrl-C in the terminal reaches only the parent, which decides what to stop
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "cases.sweep.child", str(to_child_r), str(from_child_w)],
-            pass_fds=(to_child_r, from_child_w), stdin=subprocess.DEVNULL, env=env, close_fds=True)
+            [sys.executable, "-m", "cases.sweep.child", str(to_child_r), str(from_child_w), str(os.getpid())],
+            pass_fds=(to_child_r, from_child_w), stdin=subprocess.DEVNULL, env=env, close_fds=True,
+            start_new_session=True)
         os.close(to_child_r)
         os.close(from_child_w)
         self._w = os.fdopen(to_child_w, "wb")
