@@ -13,6 +13,8 @@ MOSEK only with a licence).  Every cell is a task of one sweep (``cases.sweep``)
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from .._report import CaseContext, Section, fmt, md_table, save_figure
@@ -55,6 +57,14 @@ def plant_tasks(names, cols, eps: float = EPS) -> list[Task]:
                  data=plants[nm]) for nm in order for method, solver in cols]
 
 
+def _short_reason(msg: str) -> str:
+    """The failing assumption in a few words (``(A3) zero at ω = 0``) or the message's first clause."""
+    m = re.match(r"\((A\d)\).*at ω = (\S+)", msg)
+    if m:
+        return f"({m.group(1)}) zero at ω = {m.group(2)}"
+    return msg.split(";")[0].split(": ")[0][:48]
+
+
 def _gamma_cell(rec) -> str:
     if rec is None:
         return "not run"
@@ -64,7 +74,7 @@ def _gamma_cell(rec) -> str:
         return "failed: " + (rec.reason or "").splitlines()[0][:60]
     row = rec.row
     if row["refused"]:
-        return "refused: " + row["refused"].split(":")[0][:40] + (" (even regularised)" if row["regularized"] else "")
+        return "refused: " + _short_reason(row["refused"]) + (" (even regularised)" if row["regularized"] else "")
     if not row["certified"]:
         return f"no certified controller ({row['status'][:40]})"
     text = fmt(row["gamma"], 7)

@@ -105,7 +105,8 @@ class ResultsWriter:
     (atomically, through a temporary file) with only the valid records, so that new lines never
     follow a broken one.  :meth:`append` writes, flushes and fsyncs one line: a row that was
     reported is on disk.  A second writer on the same file gets ``RuntimeError`` instead of
-    interleaving lines.
+    interleaving lines (the lock is held on a hidden ``.<name>.lock`` beside the file, since a repair
+    replaces the file itself).
     """
 
     def __init__(self, path):
@@ -116,7 +117,7 @@ class ResultsWriter:
 
     def __enter__(self) -> "ResultsWriter":
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._lock = open(self.path.with_name(self.path.name + ".lock"), "w")
+        self._lock = open(self.path.with_name(f".{self.path.name}.lock"), "w")
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError as exc:
