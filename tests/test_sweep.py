@@ -4,6 +4,8 @@ skewed-μ worst-case bound."""
 
 import io
 import json
+import threading
+import time
 
 import control
 import numpy as np
@@ -93,6 +95,22 @@ def test_cluster_equals_serial_and_resumes_without_recomputing(client, tmp_path)
     assert _rows(again) == _rows(par)
     assert len(log.read_text().split()) == 12                       # nothing was computed again
     assert len((tmp_path / "par.jsonl").read_text().splitlines()) == 6
+
+
+def test_a_worker_holds_one_task_at_a_time(client, tmp_path):
+    """Tasks wait on the scheduler, not in a busy worker's queue: while the sweep runs, no 1-thread
+    worker is ever assigned more than one task (so a long task holds back nothing behind it)."""
+    tasks = [Task("sweep_rows:sleep", f"t{i}", settings={"seconds": 0.8}) for i in range(6)]
+    seen = []
+    run = threading.Thread(target=run_sweep, args=(tasks, tmp_path / "r.jsonl"),
+                           kwargs=dict(client=client, progress=False))
+    run.start()
+    while run.is_alive():
+        seen.append(max((len(v) for v in client.processing().values()), default=0))
+        time.sleep(0.05)
+    run.join()
+    assert max(seen) == 1
+    assert len(read_results(tmp_path / "r.jsonl").records) == 6
 
 
 def test_existing_scheduler_runs_the_same_sweep(client, tmp_path):

@@ -4,10 +4,9 @@
 already there, runs the rest on a local cluster (one worker process per core; ``workers=N``), on an
 existing cluster (``scheduler="tcp://host:8786"``, unchanged) or serially in one sandboxed process
 (``workers=0``), and appends each record the moment it comes back.  Killing the sweep at any point
-(Ctrl-C stops it after closing the file and the cluster) loses at most the tasks that were
-running; running it again resumes.  Tables are built from the
-returned :class:`Sweep`, which holds what the file holds for these tasks — a partial sweep gives a
-partial table.
+(Ctrl-C stops it after closing the file and the cluster) loses at most the tasks that were running;
+running it again resumes.  Tables are built from the returned :class:`Sweep`, which holds what the
+file holds for these tasks — a partial sweep gives a partial table.
 
 What is reused: ``done`` and ``failed`` records, and ``timeout`` records whose limit was at least the
 current one (a longer limit re-runs them); ``rerun=("failed", "timeout")`` runs those again anyway.
@@ -216,8 +215,13 @@ def run_sweep(tasks: Iterable[Task], path, *, label: str | None = None, workers:
                 bar = make_bar(slots)
                 if bar:
                     bar.start()
-                futures = {cl.submit(_dask_run, t, limit, key=f"{t.key}-{uuid.uuid4().hex[:8]}", pure=False): t
-                           for t in todo}
+                # all tasks in one submission and under one key prefix: Dask then sees one large group
+                # of independent ("root-ish") tasks, queues them on the scheduler and hands a worker
+                # the next one only when a thread is free.  Submitted one by one, or each under a
+                # prefix of its own, they would be spread over the workers at once, and a long task
+                # would hold back the tasks placed behind it while the other workers idle.
+                keys = [f"cvxrobust-sweep-{t.key}-{uuid.uuid4().hex[:8]}" for t in todo]
+                futures = dict(zip(cl.map(_dask_run, todo, [limit] * len(todo), key=keys, pure=False), todo))
                 try:
                     for fut in as_completed(futures):
                         t = futures[fut]
