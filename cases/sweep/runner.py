@@ -71,10 +71,10 @@ class Sweep:
     """A sweep's tasks and the records the results file holds for them.
 
     ``records``: key → :class:`Record` (every task has one after a completed run; a table built from
-    a results file of an interrupted run has gaps); ``ran``/``reused``: records made now / taken from the file; ``dropped``: corrupt or
-    truncated lines found in the file (their tasks were re-run); ``seconds``: wall time of this call
-    (cluster start-up included); ``where``: ``"serial"``, ``"local cluster, N workers"`` or the
-    scheduler address.
+    the file of an interrupted run has gaps); ``ran``/``reused``: records made now / taken from the
+    file; ``dropped``: corrupt or truncated lines found in the file (their tasks were re-run);
+    ``seconds``: wall time of this call (cluster start-up included); ``where``: ``"serial"``,
+    ``"local cluster, N worker thread(s)"`` or the scheduler address.
     """
 
     label: str
