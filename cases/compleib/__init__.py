@@ -7,7 +7,7 @@ profiles of accuracy (γ against the best γ found for the plant) and time.
 
 Quick: the plants with n ≤ 20, Riccati and the LMI with the default solver (Clarabel).  ``--full``:
 every plant, and the LMI also with each optional SDP solver that is installed (SCS, CVXOPT, SDPA;
-MOSEK only with a licence).  Every cell is a task of one sweep (``cases.sweep``): its rows go to
+MOSEK only with a licence; `synthesis.sdp.available_solvers`).  Every cell is a task of one sweep (``cases.sweep``): its rows go to
 ``compleib.jsonl`` in the report folder as they finish, and a second run resumes.
 """
 
@@ -17,12 +17,12 @@ import re
 
 import numpy as np
 
+from synthesis.sdp import DEFAULT_SOLVER, available_solvers
+
 from .._report import CaseContext, Section, fmt, md_table, save_figure
 from ..sweep import DONE, TIMEOUT, Task, case_sweep
 from .plants import load_plant, plant_names, regularity
 from .profile import plot_profiles
-from .rows import DEFAULT_SOLVER
-from .solvers import optional_solvers
 
 NAME = "compleib"
 
@@ -33,7 +33,7 @@ LIMIT = {False: 600.0, True: 1800.0}   # seconds per task, quick / full
 
 def columns(full: bool) -> list[tuple[str, str]]:
     """(method, solver) pairs of the quick or full table, Riccati first."""
-    solvers = [DEFAULT_SOLVER] + (optional_solvers() if full else [])
+    solvers = [DEFAULT_SOLVER] + ([s for s in available_solvers() if s != DEFAULT_SOLVER] if full else [])
     return [("riccati", "")] + [("lmi", s) for s in solvers]
 
 
@@ -80,7 +80,7 @@ def _gamma_cell(rec) -> str:
     text = fmt(row["gamma"], 7)
     if row["regularized"]:
         text += " (reg.)"
-    if row["status"] not in ("optimal", "success"):
+    if row["status"] != "optimal":
         text += f" ({row['status']})"
     return text
 
@@ -137,9 +137,10 @@ def run(ctx: CaseContext) -> Section:
              "returned controller re-evaluated by SLICOT AB13DD; cells without a certified controller say why. "
              f"Singular plants: the Riccati column is the ε-regularised problem's value, **(reg.)** "
              f"(ε = {EPS:g}: extra outputs ε·u and extra measurement noise ε·v), an upper bound on the plant's "
-             "optimum; 'refused' names the assumption that fails even then. gap: γ/γ_lower − 1 where the result "
-             "carries a proven lower bound (— otherwise). s: the synthesis's own wall time. Clarabel runs with "
-             "the project's tolerances (1e-9); optional solvers with their own defaults. Sweep: "
+             "optimum; its gap is the regularised problem's (that problem's lower bound is no lower bound for "
+             "the plant); 'refused' names the assumption that fails even then. gap: γ/γ_lower − 1 where the result "
+             "carries a proven lower bound (— otherwise). s: the synthesis's own wall time. Every SDP solver runs "
+             "with the tolerances `synthesis.sdp` sets for it. Sweep: "
              + sweep.summary())
     md = "\n\n".join([notes, md_table(header, rows, digits=7), summary,
                       "Performance profiles (Dolan & Moré 2002): for each column the fraction of plants whose γ "

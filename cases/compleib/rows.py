@@ -15,10 +15,7 @@ from synthesis.hinf import hinfsyn
 
 from .plants import regularity, regularized_plant
 
-__all__ = ["hinf_row", "DEFAULT_SOLVER"]
-
-#: the LMI's default solver (``solver=None`` in ``hinfsyn``: Clarabel with the project's tolerances)
-DEFAULT_SOLVER = "CLARABEL"
+__all__ = ["hinf_row"]
 
 
 def _finite_or_none(x):
@@ -30,8 +27,8 @@ def hinf_row(task) -> dict:
     """Row of ``hinfsyn(P, nmeas, ncon, method=task.method, solver=task.solver)``.
 
     ``task.data``: ``(P, nmeas, ncon)``; settings: ``eps`` (regularisation of singular plants for
-    the Riccati method).  Row: ``gamma`` (achieved, ``None`` if none certified), ``gamma_lower`` and
-    ``gap`` when the result carries them, ``status``, ``certified``, ``seconds`` (the synthesis's
+    the Riccati method).  Row: ``gamma`` (achieved, ``None`` if none certified), ``gamma_lower`` (the
+    proven lower bound) and ``gap = gamma/gamma_lower − 1`` (``None`` when not finite), ``status``, ``certified``, ``seconds`` (the synthesis's
     own wall time), ``regularized``, and ``refused`` (the assumption that stopped the method) or
     ``None``.
     """
@@ -40,7 +37,7 @@ def hinf_row(task) -> dict:
     if task.method == "riccati" and not regularity(P, nmeas, ncon).regular:
         P, nmeas, ncon = regularized_plant(P, nmeas, ncon, task.options["eps"])
         regularized = True
-    solver = None if task.solver in ("", DEFAULT_SOLVER) else task.solver
+    solver = task.solver or None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -50,7 +47,6 @@ def hinf_row(task) -> dict:
                 "seconds": None, "regularized": regularized, "refused": str(exc)}
     certified = bool(r.certificate.passed)
     return {"gamma": _finite_or_none(r.gamma) if certified else None,
-            "gamma_lower": _finite_or_none(getattr(r, "gamma_lower", None)),
-            "gap": _finite_or_none(getattr(r, "gap", None)),
+            "gamma_lower": _finite_or_none(r.gamma_lower), "gap": _finite_or_none(r.gap),
             "status": str(r.status), "certified": certified, "seconds": float(r.seconds),
             "regularized": regularized, "refused": None}
