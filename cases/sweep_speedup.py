@@ -2,9 +2,10 @@
 
 Each sweep runs twice in this process, side by side: serially (``workers=0``: one sandboxed child
 process, no Dask) and on a 2-worker local cluster, each into a new results file (kept in
-``<out>/sweep-speedup/`` for inspection) so nothing is reused.  The 2-worker time includes starting and stopping the cluster.  Rows of the two runs are
-compared (γ equal to rounding), so the speed-up is for the same answers.  Runs only when named
-(``python -m cases sweep-speedup``); ``--workers N`` sets the parallel run's size.
+``<out>/sweep-speedup/`` for inspection) so nothing is reused.  The 2-worker time includes starting
+and stopping the cluster.  The rows of the two runs are compared (γ equal to rounding), so the
+speed-up is for the same answers.  Runs only when named (``python -m cases sweep-speedup``);
+``--workers N`` sets the parallel run's size.
 """
 
 from __future__ import annotations
