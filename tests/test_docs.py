@@ -1,5 +1,6 @@
 """The documentation cannot drift: the walkthrough's code blocks are run in order and their output
-is compared with the printed output; the README links only to files inside the project."""
+is compared with the printed output; the README's examples run (their asserts included); the README
+links only to files inside the project."""
 
 from __future__ import annotations
 
@@ -55,6 +56,13 @@ def test_walkthrough_prints_what_the_doc_says():
             assert len(got) == len(want), (got, want)
             for g, w in zip(got, want):
                 assert _same(g, w), f"printed {g!r}, the doc says {w!r}"
+
+
+def test_readme_examples_run():
+    text = (ROOT / "README.md").read_text()
+    for code, _ in _blocks(text):
+        with contextlib.redirect_stdout(io.StringIO()):
+            exec(compile(code, "README.md", "exec"), {})
 
 
 @pytest.mark.parametrize("doc", ["README.md", "docs/conventions.md", "docs/uncertain_systems.md"])

@@ -16,6 +16,9 @@ from .structure import BlockStructure
 from .upper_fast import backtrack, damped_newton_step, sigma_max_diag
 
 
+_G_CAP = 1e12  # |ĝ| in the normalised problem (λ_max = 1 at the start)
+
+
 def _dg_parts(M, v, bs, nx, Esel, derivs=True):
     """H(x, ĝ) = A^H A + j Σ_k ĝ_k (E_k A − A^H E_k^T) with A = D_l M D_r⁻¹ (the D-G matrix of
     Fan–Tits–Doyle after the congruence by D_r⁻¹, ``Ĝ = D_r⁻¹ G D_l⁻¹``), and its first/second
@@ -129,7 +132,8 @@ def upper_fast_dg(M, bs: BlockStructure, x0, lower_hint=None, g0=None, t0: float
             if idx.size == 0:
                 break
             F, gr, Hs, lmx = _dg_surrogate(Mn[idx], v[idx], bs, nx, Esel, t)
-            better = lmx < best[idx]
+            # λ_max ≤ 0 already proves μ = 0: an iterate further below only has larger scalings
+            better = np.maximum(lmx, 0.0) < np.maximum(best[idx], 0.0)
             best[idx[better]] = lmx[better]
             vbest[idx[better]] = v[idx[better]]
             # at most e^2 per iteration on the log-scalings; ĝ is not clipped: at a near-imaginary
@@ -144,13 +148,16 @@ def upper_fast_dg(M, bs: BlockStructure, x0, lower_hint=None, g0=None, t0: float
                 return _dg_surrogate(Mn[idx[sub[rows]]], z, bs, nx, Esel, t, derivs=False)[0]
 
             v[idx[sub]], done = backtrack(value, v[idx[sub]], step[sub], F[sub], dec[sub], nx)
+            # λ is linear in ĝ at a block whose entry is nearly imaginary: the surrogate has no
+            # curvature there to stop a Newton step, so ĝ is held where it still means something
+            v[idx[sub], nx:] = np.clip(v[idx[sub], nx:], -_G_CAP, _G_CAP)
             keep = np.ones(idx.size, bool)
             keep[sub[~done]] = False
             keep &= active
             idx = idx[keep]
         ids = np.nonzero(alive)[0]
         lm = np.linalg.eigvalsh(_dg_parts(Mn[ids], v[ids], bs, nx, Esel, derivs=False))[:, -1]
-        better = lm < best[ids]
+        better = np.maximum(lm, 0.0) < np.maximum(best[ids], 0.0)
         best[ids[better]] = lm[better]
         vbest[ids[better]] = v[ids[better]]
         if t >= t_max:
