@@ -249,7 +249,7 @@ def as_negative_feedback(K) -> control.StateSpace:
     generalized plant that measures the error ``r − y`` needs no conversion (``C = K``)."""
     K = as_ss(K, "controller K")
     A, B, C, D = ss_data(K)
-    return _with_dt(A, B, -C, -D, K.dt or 0)
+    return ss_from_matrices(A, B, -C, -D, K.dt or 0)
 
 
 def as_positive_feedback(C) -> control.StateSpace:

@@ -24,12 +24,17 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     around the largest peaks; the larger value is polished by Boyd–Balakrishnan level-set
     iterations until the Hamiltonian at that level has no imaginary-axis crossing with a higher
     gain between them.  The result is never below a gain actually evaluated.
+    The system is balanced (TB01ID) first.
     Returns ``(inf, nan)`` when ``sys`` is not stable (AB13DD alone would return the L∞ norm).
     Raises ``ValueError`` for ``tol`` outside ``[0, 1)``.
     """
     if not (isinstance(tol, (int, float, np.floating)) and 0 <= tol < 1):
         raise ValueError(f"hinfnorm: tol must be a number in [0, 1), got {tol!r}")
     sys = as_ss(sys)
+    if sys.nstates:
+        # TB01ID first: AB13DD's own equilibration left a closed loop with controller modes at
+        # 1e6 rad/s 1.4e-7 above its balanced value
+        sys = balance(sys)[0]
     A, B, C, D = ss_data(sys)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     if m == 0 or p == 0:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
+import scipy.linalg
 import pytest
 
 from synthesis import h2syn, hinfsyn
@@ -41,19 +42,27 @@ def _acc_controller(rho, nu, kind):
 
 def _stable_k_interval(CL):
     """The interval of spring constants around the nominal 1.25 for which the closed loop is
-    stable, by bisection on the largest real part of its poles (independent of μ)."""
-    st = lambda k: np.max(np.linalg.eigvals(CL.usubs(k=k).A).real) < 0
-    ends = []
-    for far in (1e-3, 50.0):
-        lo, hi = 1.25, far
-        if st(far):
-            ends.append(far)
-            continue
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if st(mid) else (lo, mid)
-        ends.append(lo)
-    return ends
+    stable, independent of μ: A(k) = A0 + k A1 is affine in k, and a pole reaches the imaginary axis
+    (λ_i + λ_j = 0 for a pair) exactly where the Kronecker sum A(k) ⊕ A(k) is singular — the real
+    generalized eigenvalues of (A0 ⊕ A0, −A1 ⊕ A1); each is kept if the pair it zeroes is imaginary
+    (a bisection on computed poles is only as accurate as the poles, ~1e-5 near a double root)."""
+    A0 = CL.usubs(k=0.0).A
+    A1 = CL.usubs(k=1.0).A - A0
+    assert np.allclose(CL.usubs(k=2.0).A, A0 + 2 * A1, atol=1e-12 * np.abs(A0).max())
+    n = A0.shape[0]
+    I = np.eye(n)
+    ks = scipy.linalg.eigvals(np.kron(A0, I) + np.kron(I, A0), -(np.kron(A1, I) + np.kron(I, A1)))
+    ks = ks[np.isfinite(ks)]
+    ks = np.unique(np.round(ks[np.abs(ks.imag) <= 1e-9 * np.maximum(1.0, np.abs(ks))].real, 12))
+    crossing = []
+    for k in ks:
+        lam = np.linalg.eigvals(A0 + k * A1)
+        i = int(np.argmin(np.abs(lam.real)))
+        if abs(lam[i].imag) > 1e3 * abs(lam[i].real) or abs(lam[i]) <= 1e-9 * np.abs(A0).max():
+            crossing.append(k)
+    crossing = np.array(crossing)
+    below, above = crossing[crossing < 1.25], crossing[crossing > 1.25]
+    return (below.max() if below.size else 1e-3), (above.min() if above.size else 50.0)
 
 
 # ---------------------------------------------------------------- the certified frequency interval
@@ -133,12 +142,10 @@ def test_robstab_acc_matches_exact_spring_interval():
         assert r.certificate.passed, str(r.certificate)
         k_lo, k_hi = _stable_k_interval(CL)
         exact = min((1.25 - k_lo) / 0.75, (k_hi - 1.25) / 0.75)
-        # where a pole pair touches the axis as a double root, a bisection on the computed poles
-        # locates the boundary only to ~sqrt(eps) relative: hence 1e-4 (not the bounds' own gap)
-        assert r.lower <= exact * (1 + 1e-4) and exact <= r.upper * (1 + 1e-4)
+        assert r.lower <= exact * (1 + 1e-9) and exact <= r.upper * (1 + 1e-9)
         assert r.upper <= r.lower * 1.002 and r.robustly_stable is robust
         # the destabilising spring is the end of the stable interval
-        assert r.destabilizing["k"] == pytest.approx(k_lo if 1.25 - k_lo < k_hi - 1.25 else k_hi, rel=1e-4)
+        assert r.destabilizing["k"] == pytest.approx(k_lo if 1.25 - k_lo < k_hi - 1.25 else k_hi, rel=1e-6)
 
 
 def test_robstab_without_feedback_through_the_uncertainty_is_unbounded():

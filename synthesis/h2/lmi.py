@@ -33,6 +33,8 @@ __all__ = ["h2_lmi_constraints", "lmi_h2", "h2_lower_bound"]
 
 _BACKOFFS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 _REGULARISATION = 1e-3
+_SPLITS = (10.0, 0.1, 100.0, 0.01)  # factors on the performance split of the normalisation, tried in turn
+_SPLIT_MAX_ORDER = 12
 
 
 def h2_lmi_constraints(v: LmiVariables, discrete: bool, W: cp.Variable) -> list:
@@ -177,13 +179,21 @@ def lmi_h2(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gap_tol: float, t0
     lb, c = h2_lower_bound(g)
     best, info_all = None, {"passes": []}
     forms = (True, False) if disc else (False,)
-    for delta in forms:
+    def proven(best) -> bool:
+        return best is not None and best[0].passed and best[0].achieved <= lb.value * (1 + gap_tol)
+
+    # the performance split s_w / s_z of the normalisation does not change the problem but does change
+    # how accurately the solver's point reconstructs: other splits are tried while not proven optimal
+    for delta, split in [(d, sp) for d in forms for sp in (1.0,) + (_SPLITS if g.nx <= _SPLIT_MAX_ORDER else ())]:
+        if proven(best) or (split == 1.0 and best is not None and best[0].passed):
+            break
         scale = c
         # the δ form is balanced as such: TB01ID on the shift form (A ≈ I, B ~ Ts) would not scale it
         src = _delta_form(g) if delta else g
         for _ in range(2):
-            nrm = normalize_plant(src, orthonormal=False, gamma_scale=scale)
+            nrm = normalize_plant(src, orthonormal=False, gamma_scale=scale, split=split)
             search, gam1, info, prob, v = _solve_once(P_ss, g, nrm, delta, solver, solver_opts, gap_tol, lb)
+            info.update(split=split)
             info_all["passes"].append(info)
             cand = search.best
             if cand is not None and (best is None or (cand.passed and (not best[0].passed or cand.achieved < best[0].achieved))):
@@ -192,8 +202,6 @@ def lmi_h2(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gap_tol: float, t0
             if not (np.isfinite(gam1) and 0 < gam1 < 1e-3 * scale):
                 break
             scale = gam1
-        if best is not None and best[0].passed:
-            break
     seconds = time.perf_counter() - t0
     common = dict(lower_bound=lb, method="lmi", norm="h2", gap_tol=gap_tol, info=info_all)
     if best is None:

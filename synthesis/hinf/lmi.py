@@ -47,7 +47,7 @@ _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3)
 _REGULARISATION = 1e-3  # ε of the regularised plant that only sets the γ-normalisation
 # the full SGC LMI (size 2n + nw + nz, ~n² variables) is a fallback route only for small plants
 _SGC_MAX_ORDER = 12
-_SPLITS = (10.0, 0.1)
+_SPLITS = (10.0, 0.1, 100.0, 0.01)
 
 
 @dataclass(frozen=True)

@@ -181,8 +181,9 @@ def ncfsyn(G, W1=None, W2=None, *, factor: float = 1.1) -> NcfsynResult:
             raise ValueError(f"no controller found at γ = {gamma:.6g}: {res.certificate}")
     else:
         Ks, method = _central_controller(Gs, gamma), "central controller, S&P eq. (9.66)"
-    cert, achieved, cl = synthesis_certificate(P4, partition(P4, ny, nu), Ks, "hinf", gamma, rtol=1e-6)
-    checks = list(cert.checks)
+    certified = synthesis_certificate(P4, partition(P4, ny, nu), Ks, "hinf", gamma, rtol=1e-6)
+    achieved, cl = certified.achieved, certified.closed_loop
+    checks = list(certified.certificate.checks)
     if np.isfinite(g_ric):
         agree = abs(g_ric - g_hankel) <= 1e-6 * g_hankel
         checks.append(Check("γ_min: Hankel norm = sqrt(1 + ρ(XZ))", agree, g_hankel, g_ric))

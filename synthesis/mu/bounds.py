@@ -118,6 +118,11 @@ def mu_bounds(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
         floor = np.finfo(float).eps * np.linalg.norm(Mf, ord=2, axis=(1, 2))  # μ = 0 is exact for AB13MD
         details["slicot_vs_reevaluated"] = float(np.max(np.abs(reval - up) / np.maximum(up, np.maximum(floor, 1e-300))))
     up = np.maximum(up, reval)
+    if method == "slicot" and lower:
+        # AB13MD's number for a real scalar is the exact, discontinuous real μ: on an entry that is
+        # real to 1e-10 it is 0 while a real Δ makes I − MΔ singular to that residual.  Raising an
+        # upper bound keeps it valid; where the refinement went below the lower bound it is raised
+        up = np.where(refined, np.maximum(up, low), up)
     cert = mu_certificate(Mf, bs, up, low, D_left, D_right, G, Delta, tol)
     return MuBounds(
         omega=om, upper=up, lower=low, D_left=D_left, D_right=D_right, d=d, G=G, Delta=Delta, method=method,

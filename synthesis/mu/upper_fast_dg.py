@@ -16,7 +16,10 @@ from .structure import BlockStructure
 from .upper_fast import backtrack, damped_newton_step, sigma_max_diag
 
 
-_G_CAP = 1e12  # |ĝ| in the normalised problem (λ_max = 1 at the start)
+# |ĝ| in the normalised problem (λ_max = 1 at the start).  A bound that needs a larger ĝ rests on
+# imaginary parts of M below 1e-6 of its size — at the level where M(jω) itself is only known to
+# rounding and where the lower bounds' singularity checks (1e-8) already accept a real Δ
+_G_CAP = 1e6
 
 
 def _dg_parts(M, v, bs, nx, Esel, derivs=True):
@@ -148,8 +151,8 @@ def upper_fast_dg(M, bs: BlockStructure, x0, lower_hint=None, g0=None, t0: float
                 return _dg_surrogate(Mn[idx[sub[rows]]], z, bs, nx, Esel, t, derivs=False)[0]
 
             v[idx[sub]], done = backtrack(value, v[idx[sub]], step[sub], F[sub], dec[sub], nx)
-            # λ is linear in ĝ at a block whose entry is nearly imaginary: the surrogate has no
-            # curvature there to stop a Newton step, so ĝ is held where it still means something
+            # λ is linear in ĝ at a block whose entry is nearly real: the surrogate has no curvature
+            # there to stop a Newton step, so ĝ is held where it still means something
             v[idx[sub], nx:] = np.clip(v[idx[sub], nx:], -_G_CAP, _G_CAP)
             keep = np.ones(idx.size, bool)
             keep[sub[~done]] = False
