@@ -113,9 +113,6 @@ def test_weight_pole_at_minus_1000_riccati():
     assert res.success and res.gap < 1e-5, str(res)
 
 
-@pytest.mark.xfail(strict=True, reason="target: a certified LMI controller; the centred elimination point "
-                                       "at γ(1 + 1e-6 … 1e-3) comes back infeasible by 2e-3 (Clarabel, "
-                                       "matrices spanning 1e-3 … 6e5) and the SGC route stalls")
 def test_weight_pole_at_minus_1000_lmi():
     P = _fast_weight_plant()
     ric = hinfsyn(P, 1, 1, method="riccati")
