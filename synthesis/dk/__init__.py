@@ -1,0 +1,45 @@
+"""μ-synthesis by D-K iteration (Doyle 1985; Skogestad & Postlethwaite 2005, §8.12; Packard &
+Doyle 1993, §10), continuous and discrete time.
+
+Each iteration alternates three swappable steps (plain callables, as in dkpy):
+
+* **K-step** ``k_step(Ps, nmeas, ncon) -> (K, gamma)``: an H∞ controller for the *scaled* plant
+  ``Ps = diag(D_l, I) P diag(D_r⁻¹, I)``; ``gamma = ‖D_l F_l(P, K) D_r⁻¹‖∞``.  Built-ins:
+  ``"riccati"`` (SLICOT SB10AD in its bisection mode, see :func:`sb10ad_k_step`), ``"lmi"`` and
+  ``"hinfsyn-riccati"`` (``synthesis.hinf.hinfsyn`` with that method).
+* **D-step** ``d_step(N, blocks) -> MuBounds``: the μ upper bound of the closed loop
+  ``N = F_l(P, K)(jω)`` with its scalings (``synthesis.mu.mu_bounds``, default ``method="fast"``),
+  on the design grid refined ``fit_factor`` times.
+* **D-fit** ``d_fit(omega, mag, dt, weights) -> MagFit``: a stable, minimum-phase rational fit of
+  each scaling magnitude (``synthesis.magfit.magfit`` with automatic order selection up to
+  ``max_order``).
+
+Scalings.  With ``Δ = blockdiag(Δ_i)``, ``Δ_i`` of size ``rows_i × cols_i``, the closed loop
+``N`` maps ``[w_Δ; w]`` (Σrows) to ``[z_Δ; z]`` (Σcols); the D-scales are ``D_l = blockdiag(d_i I_{cols_i})``
+on the outputs and ``D_r = blockdiag(d_i I_{rows_i})`` on the inputs (so non-square full blocks get
+differently sized identities per side), normalised so the **last** block has ``d = 1`` (the
+performance block when it is last).  For a repeated scalar ``δ I_n`` the optimal scaling is a
+full Hermitian matrix; this D-K iteration **restricts it to its diagonal** (each diagonal entry's
+magnitude is fitted as its own scalar), which is conservative but keeps every D-fit a magnitude
+fit; the μ reported at the end is always the full-structure bound of ``mu_bounds``.  Real blocks
+are treated as complex in the D-K loop (complex μ-synthesis; no G-scales are fitted).
+
+Stopping: relative μ change below ``tol``, a μ increase (the best controller so far is kept), or
+``max_iter``.  Optionally (``search > 0``) the loop is followed by a direct derivative-free search
+of the scalings' pole/zero parameters on the true objective ``min_K ‖D_l F_l(P, K) D_r⁻¹‖∞``, which
+escapes the points where the alternation stalls.  Each iteration logs one line (iteration, γ,
+μ peak, fit orders, seconds) through ``log``.  The final controller's μ is re-evaluated on a check grid at least 10× denser than the
+design grid (and containing it), with the lower bound, so the reported peak is not an artefact of
+the grid.
+"""
+
+from .grids import check_grid
+from .musyn import musyn
+from .result import DKStep, MusynResult
+from .scalings import scaled_plant
+from .scalings import scalar_slots as _scalar_slots, scaling_data as _scaling_data  # noqa: F401  (tests)
+from .skewed import skewed_musyn
+from .steps import hinfsyn_k_step, magfit_d_fit, mu_d_step, sb10ad_k_step
+
+__all__ = ["musyn", "skewed_musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step",
+           "mu_d_step", "magfit_d_fit", "check_grid"]

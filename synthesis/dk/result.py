@@ -1,0 +1,73 @@
+"""Records of a D-K run: one :class:`DKStep` per iteration and the :class:`MusynResult`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from ..certificate import Certificate
+from ..magfit import MagFit
+
+
+@dataclass(frozen=True)
+class DKStep:
+    """One D-K iteration: the K-step on the plant scaled by the fits of the previous D-step
+    (``kind="dk"``), or the optional direct search on the scalings (``kind="search"``).
+
+    ``gamma``: ‖scaled closed loop‖∞ of the K-step; ``mu``: peak μ upper bound on the design grid
+    for this ``K``; ``orders``/``fit_errors``: the D-fits used by this K-step (one per scaled
+    scalar, empty for the first, unscaled, step); ``seconds``: wall time of the iteration.
+    """
+
+    iteration: int
+    gamma: float
+    mu: float
+    orders: tuple[int, ...]
+    fit_errors: tuple[float, ...]
+    seconds: float
+    kind: str = "dk"
+    alpha: float | None = None
+
+
+@dataclass(frozen=True)
+class MusynResult:
+    """Result of :func:`musyn`.
+
+    ``K``: best controller (``ncon × nmeas``, plant's ``dt``, positive feedback ``u = K y``).
+    ``mu``: peak μ upper bound of ``F_l(P, K)`` on the check grid — per frequency the smaller of
+    two valid bounds, ``mu_bounds``' and ``σ̄(D_l N D_r⁻¹)`` with ``K``'s own fitted scalings
+    (``bounds.upper`` keeps the former alone); ``mu_lower``: peak lower bound
+    there; ``mu_omega``: frequency (rad/s) of the upper peak.  ``omega``/``omega_check``: design and
+    check grids; ``bounds``: the check-grid ``MuBounds``.  ``history``: tuple of :class:`DKStep`;
+    ``best_iteration``: index (1-based) of ``K`` in it.  ``scalings``: the stable, minimum-phase
+    SISO D-scales (``StateSpace``, one per scaled scalar) of the scaled plant that produced ``K``
+    (empty if ``K`` came from the unscaled first step); ``scaling_labels``: which block / diagonal
+    entry each belongs to; ``next_scalings``: the ``MagFit`` of ``K``'s own D-step data.
+    ``stop_reason``; ``certificate``; ``seconds``.
+    ``design_bounds``/``omega_fit``: ``K``'s D-step result and its grid (the D-scale data).
+    ``alpha`` (:func:`skewed_musyn` only): the performance level certified by the K-step,
+    ``‖D_l S_α F_l(P, K) D_r⁻¹‖∞ ≤ 1`` with the fitted scalings; ``mu``/``mu_lower`` are then the
+    *skewed* μ bounds on the check grid (``mu ≤ alpha``).
+    """
+
+    K: control.StateSpace
+    mu: float
+    mu_lower: float
+    mu_omega: float
+    gamma: float
+    omega: np.ndarray
+    omega_check: np.ndarray
+    bounds: object
+    history: tuple[DKStep, ...]
+    best_iteration: int
+    scalings: tuple[control.StateSpace, ...]
+    scaling_labels: tuple[str, ...]
+    next_scalings: tuple[MagFit, ...]
+    stop_reason: str
+    certificate: Certificate
+    seconds: float
+    design_bounds: object = field(default=None, repr=False)
+    omega_fit: np.ndarray | None = field(default=None, repr=False)
+    alpha: float | None = None

@@ -1,0 +1,203 @@
+"""Skewed-μ synthesis by D-K iteration (Oomen et al. 2014, eqs. (31)–(32)): :func:`skewed_musyn`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Callable
+
+import control
+import numpy as np
+
+from ..lti import freqresp, lft_lower, ss_data, stability_margin
+from ..mu import BlockStructure, skewed_mu
+from .certify import finish
+from .musyn import default_log, setup_problem, stop_rule
+from .result import DKStep, MusynResult
+from .scalings import as_structure, fit_scalings, fit_summary, scale_perf_rows, scaled_plant
+
+
+def _perf_structure(blocks):
+    """The structure with its **last** block marked as the performance block (skewed μ)."""
+    bs = as_structure(blocks)
+    pidx = bs.performance_index
+    if pidx is not None and pidx != len(bs) - 1:
+        raise ValueError(f"skewed μ-synthesis needs the performance block last; block {pidx + 1} of "
+                         f"{len(bs)} is marked")
+    if len(bs) < 2:
+        raise ValueError("skewed μ-synthesis needs at least one uncertainty block before the performance block")
+    return BlockStructure(bs.blocks[:-1] + (replace(bs.blocks[-1], performance=True),))
+
+
+def _divide_outputs(P, rows: slice, alpha: float) -> control.StateSpace:
+    A, B, C, D = (np.array(M, float, copy=True) for M in ss_data(P))
+    C[rows] /= alpha
+    D[rows] /= alpha
+    return control.ss(A, B, C, D, P.dt)
+
+
+def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, max_evals: int = 16):
+    """Skewed K-step: the smallest ``α`` for which some ``K`` reaches ``‖S_α F_l(P_s, K)‖∞ ≤ 1``.
+
+    ``γ(α) = min_K ‖S_α F_l(P_s, K)‖∞`` (by ``kfun``) is non-increasing in ``α`` (dividing more of the
+    outputs can only lower the optimum), with ``γ ≈ c/α`` where the performance channel dominates
+    and ``γ → γ_u`` (the robust-stability level) as ``α → ∞``.  The root of ``log γ(log α) = 0`` is
+    bracketed by steps ``α ← α γ (1 ± 0.02)`` (exact when ``γ ∝ 1/α``), then refined by secant steps
+    in ``(log α, log γ)`` inside the bracket (a bisection whenever a step shrinks it by less than
+    half) to ``α_hi/α_lo − 1 ≤ rtol``, at most ``max_evals`` γ-iterations.  Returns
+    ``(K, α, γ, evaluations)`` with ``γ(α) ≤ 1`` verified by ``kfun``.  Raises ``RuntimeError`` when
+    no ``α`` up to ``10⁶ α₀`` is feasible (``γ_u ≥ 1``: robust stability is not reached with these
+    scalings)."""
+    rows = bs.col_slices[-1]
+    evals = 0
+
+    def gam(a):
+        nonlocal evals
+        evals += 1
+        K, g = kfun(_divide_outputs(Ps, rows, a), nmeas, ncon)
+        return K, float(g)
+
+    a = float(alpha0)
+    K, g = gam(a)
+    lo = hi = None          # lo = (α, γ > 1); hi = (α, γ ≤ 1, K)
+    width = np.inf          # log-width of the bracket before the last step
+    while True:
+        if g <= 1.0:
+            hi = (a, g, K)
+        else:
+            lo = (a, g)
+        if lo is not None and hi is not None:
+            w = np.log(hi[0] / lo[0])
+            if hi[0] / lo[0] - 1.0 <= rtol or evals >= max_evals:
+                break
+            x1, f1 = np.log(lo[0]), np.log(lo[1])
+            x2, f2 = np.log(hi[0]), np.log(max(hi[1], 1e-300))
+            # secant, kept inside the bracket; a bisection when the last step shrank it too little
+            t = float(np.clip(f1 / (f1 - f2), 0.1, 0.9)) if w <= 0.5 * width else 0.5
+            width = w
+            a = float(np.exp(x1 + t * (x2 - x1)))
+        elif evals >= max_evals:
+            break
+        elif hi is None:
+            if evals >= 8:      # still infeasible: is any α feasible at all?
+                if lo[0] >= 1e6 * float(alpha0):
+                    raise RuntimeError("skewed K-step: γ(α) > 1 for every α up to 1e6·α₀; robust stability "
+                                       "of the uncertainty blocks is not reached with these scalings")
+                a = 1e6 * float(alpha0)
+            else:
+                a = a * g * 1.02
+        else:
+            a = a * max(g, 1e-3) * 0.98
+        K, g = gam(a)
+    if hi is None:
+        raise RuntimeError(f"skewed K-step: no feasible α found in {evals} K-steps (last γ = {g:.4g} at α = {a:.4g})")
+    return hi[2], hi[0], hi[1], evals
+
+
+def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float | None = None,
+                 max_iter: int = 6, tol: float = 1e-3, alpha_tol: float = 1e-3,
+                 k_step: str | Callable = "riccati", d_step: str | Callable = "fast",
+                 d_fit: Callable | None = None, max_order: int = 4, fit_factor: int = 4,
+                 check_factor: int = 10, check_method: str = "fast", stop_on_increase: bool = True,
+                 log: Callable[[str], None] | None = default_log) -> MusynResult:
+    """Skewed-μ synthesis by D-K iteration (Oomen et al. 2014, eqs. (31)–(32)): minimise the
+    worst-case performance ``sup_{‖Δ_u‖∞ ≤ 1} ‖F_u(F_l(P, K), Δ_u)‖∞`` with the uncertainty size
+    **fixed** at 1, instead of scaling uncertainty and performance together as plain μ does.
+
+    The last block of ``blocks`` is the performance block, the others the uncertainty (``P`` laid out
+    as for :func:`musyn`).  ``S_α`` divides the performance outputs by ``α``.  Iteration ``k``:
+
+    * **K-step** (:func:`_alpha_k_step`, from ``k = 2``): with the scalings ``D_{k−1}`` of the
+      uncertainty blocks (the performance block's ``d`` is 1), the smallest ``α_k`` and a ``K_k`` with
+      ``‖D S_{α_k} F_l(P, K_k) D⁻¹‖∞ ≤ 1`` — a γ-iteration at each trial α, by ``k_step``.  By the
+      main-loop theorem this *proves* ``J_WC(K_k) ≤ α_k`` at every frequency (AB13DD's norm is over
+      the continuum, not a grid).
+    * **D-step**: ``mu_bounds`` of ``S_{α_k} N_k(jω)`` on the fit grid (its peak is ≤ 1) and the
+      D-fits of its scalings (:func:`musyn`'s rules), which the next K-step uses at a lower α.
+
+    * The first K-step has no scalings (with ``D = I`` the performance inputs reach the uncertainty
+      outputs at full weight, so no α may be feasible): it is a plain γ-iteration on ``S_{α0} P``
+      and ``α_1`` is its closed loop's skewed μ on the fit grid.
+
+    Stops when ``α`` changes by less than ``tol`` (relative), increases (the best ``K`` is kept), or
+    after ``max_iter`` (≥ 2) K-steps.  ``alpha0``: the first step's performance scaling (default 1;
+    a value near the expected ``J_WC`` balances the channels).  The final controller's skewed μ is re-evaluated on the ≥ 10× denser check
+    grid with its lower bound (:func:`synthesis.mu.skewed_mu`), so ``lower ≤ J_WC ≤ mu ≤ alpha``.
+
+    Returns :class:`MusynResult` with ``alpha`` set and ``mu``/``mu_lower`` the skewed-μ bounds;
+    ``history[k].gamma`` is the K-step's ``‖D S_α F_l D⁻¹‖∞ ≤ 1``, ``history[k].mu`` the D-step's peak of
+    ``μ(S_α N)``, ``history[k].alpha`` the level.  Raises ``ValueError`` for bad arguments (as
+    :func:`musyn`, and a performance block that is not last), ``RuntimeError`` when the first
+    K-step finds no robustly stabilising controller.
+    """
+    t_start = time.perf_counter()
+    P, bs, dt, omega, kfun, dfun, ffun, slots, om_fit = setup_problem(
+        P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor, check_factor)
+    bs = _perf_structure(bs)
+    if not (alpha_tol > 0 and tol > 0):
+        raise ValueError(f"tol and alpha_tol must be positive, got {tol}, {alpha_tol}")
+    say = log or (lambda _m: None)
+    if max_iter < 2:
+        raise ValueError(f"skewed_musyn needs max_iter >= 2 (the first K-step has no scalings), got {max_iter}")
+    alpha = 1.0 if alpha0 is None else float(alpha0)
+    if not (np.isfinite(alpha) and alpha > 0):
+        raise ValueError(f"alpha0 must be a positive number, got {alpha0}")
+    history: list[DKStep] = []
+    fits = None
+    best = None  # (alpha, iteration, K, gamma, used fits, D-step bounds, next fits)
+    stop = "max_iter"
+    for it in range(1, max_iter + 1):
+        t0 = time.perf_counter()
+        Ps = scaled_plant(P, bs, nmeas, ncon, fits)
+        if it == 1:
+            # no scalings yet: D = I couples the performance inputs into the uncertainty outputs at
+            # full weight (‖D S_α F D⁻¹‖ ≥ ‖F_{u,p}‖ for every α), so the first step is a plain K-step
+            # on S_{α0} P and its level is the skewed μ of the closed loop on the fit grid
+            try:
+                K, gamma = kfun(_divide_outputs(Ps, bs.col_slices[-1], alpha), nmeas, ncon)
+            except Exception as exc:
+                raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
+            nev = 1
+        else:
+            try:
+                K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol)
+            except Exception as exc:
+                stop = f"K-step failed at iteration {it}: {exc}"
+                say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
+                break
+        cl = lft_lower(P, K, nmeas, ncon)
+        if stability_margin(cl) <= 0:
+            if it == 1:
+                raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
+            stop = f"closed loop unstable at iteration {it}"
+            break
+        Nf = freqresp(cl, om_fit)
+        if it == 1:
+            alpha = float(np.max(skewed_mu(Nf, bs, method="fast", lower=False).upper))
+            if not np.isfinite(alpha):
+                raise RuntimeError(f"the first K-step's controller (on S_α P, α = {alpha0}) is not robustly "
+                                   "stable on the grid; start from another alpha0")
+        mb = dfun(scale_perf_rows(Nf, bs, alpha), bs)
+        mu_peak = float(np.max(mb.upper))
+        orders, errs = fit_summary(fits)
+        new_fits = fit_scalings(mb, bs, slots, ffun, om_fit, dt)
+        secs = time.perf_counter() - t0
+        history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha)))
+        say(f"skewed dk {it:2d}: alpha {alpha:.5f}  gamma {gamma:.5f}  mu(S_a N) {mu_peak:.5f}  "
+            f"orders {list(orders)}  {nev} K-steps  {secs:5.2f} s")
+        prev = history[-2].alpha if len(history) > 1 else None
+        # only K-steps with scalings certify their α over the continuum; the first is a fallback
+        if best is None or best[1] == 1 or alpha < best[0]:
+            best = (float(alpha), it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
+        why = stop_rule(alpha, prev, tol, stop_on_increase, "alpha", it)
+        if why:
+            stop = why
+            break
+        fits = new_fits
+        # the next K-step starts just below the current level (its D-step bound says by how much)
+        alpha = alpha * min(1.0, max(mu_peak, 0.5))
+
+    alpha_b, it_best, K, gamma, used_fits, mb_design, next_fits = best
+    return finish(P, K, bs, slots, tuple(f.W for f in used_fits), omega, om_fit, nmeas, ncon, gamma,
+                  check_factor, check_method, history=history, it_best=it_best, next_fits=next_fits,
+                  stop=stop, mb_design=mb_design, t_start=t_start, say=say, alpha=alpha_b)
