@@ -1,20 +1,18 @@
-"""The D-K loop of :func:`musyn`, its input checks and its stop rule."""
+"""The D-K loop of :func:`musyn` and its stop rule."""
 
 from __future__ import annotations
 
-import sys
 import time
 from typing import Callable
 
 import numpy as np
 
-from ..lti import as_ss, freqresp, lft_lower, partition, stability_margin
+from ..lti import freqresp, lft_lower, stability_margin
 from .certify import finish
-from .grids import check_grid
-from .result import DKStep, MusynResult
-from .scalings import as_structure, fit_scalings, fit_summary, scalar_slots, scaled_plant
+from .problem import DKProblem, default_log, setup_problem
+from .result import Candidate, DKStep, MusynResult
+from .scalings import fit_scalings, fit_summary, scaled_plant
 from .search import direct_search
-from .steps import hinfsyn_k_step, magfit_d_fit, mu_d_step, sb10ad_k_step
 
 
 def stop_rule(value, prev, tol, stop_on_increase, name, it) -> str | None:
@@ -26,53 +24,6 @@ def stop_rule(value, prev, tol, stop_on_increase, name, it) -> str | None:
     if abs(value - prev) < tol * prev:
         return f"converged (relative {name} change < {tol:g})"
     return None
-
-
-def default_log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
-
-
-def setup_problem(P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor,
-                  check_factor):
-    """Validated inputs of :func:`musyn` / :func:`skewed_musyn`: ``(P, bs, dt, omega, kfun, dfun,
-    ffun, slots, om_fit)``; raises ``ValueError`` naming the bad argument."""
-    P = as_ss(P, "plant P")
-    partition(P, nmeas, ncon)
-    bs = as_structure(blocks)
-    dt = float(P.dt or 0)
-    if omega is None:
-        omega = (np.logspace(-3, 3, 61) if dt == 0 else
-                 np.logspace(np.log10(np.pi / dt) - 4, np.log10(np.pi / dt), 61))
-    omega = np.asarray(omega, float).ravel()
-    if omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(np.diff(omega) <= 0) or omega[0] < 0:
-        raise ValueError("omega must be a finite, strictly increasing, non-negative grid of >= 2 points")
-    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
-        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
-    if int(check_factor) != check_factor or check_factor < 10:
-        raise ValueError(f"check_factor must be an integer >= 10, got {check_factor}")
-    if max_iter < 1:
-        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
-    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
-    if bs.n_cols != nz or bs.n_rows != nw:
-        raise ValueError(f"blocks have {bs.n_cols} outputs x {bs.n_rows} inputs but P has {nz} "
-                         f"performance/uncertainty outputs and {nw} inputs")
-    if isinstance(k_step, str):
-        if k_step == "riccati":
-            kfun = sb10ad_k_step
-        elif k_step in ("lmi", "hinfsyn-riccati"):
-            kfun = hinfsyn_k_step("lmi" if k_step == "lmi" else "riccati")
-        else:
-            raise ValueError(f"unknown k_step {k_step!r}; use 'riccati', 'lmi', 'hinfsyn-riccati' or a callable")
-    else:
-        kfun = k_step
-    dfun = mu_d_step(d_step) if isinstance(d_step, str) else d_step
-    ffun = d_fit if d_fit is not None else magfit_d_fit(max_order)
-    if int(fit_factor) != fit_factor or fit_factor < 1:
-        raise ValueError(f"fit_factor must be a positive integer, got {fit_factor}")
-    # the D-step and D-fit grid: the design grid refined fit_factor times (it contains omega), so the
-    # fitted scalings are pinned between design points too
-    om_fit = check_grid(omega, int(fit_factor)) if fit_factor > 1 else omega
-    return P, bs, dt, omega, kfun, dfun, ffun, scalar_slots(bs), om_fit
 
 
 def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, tol: float = 1e-3,
@@ -130,19 +81,31 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
     when the first K-step fails (no stabilising controller).
     """
     t_start = time.perf_counter()
-    P, bs, dt, omega, kfun, dfun, ffun, slots, om_fit = setup_problem(
-        P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor, check_factor)
+    prob = setup_problem(P, blocks, nmeas, ncon, omega, max_iter=max_iter, k_step=k_step, d_step=d_step,
+                         d_fit=d_fit, max_order=max_order, fit_factor=fit_factor, check_factor=check_factor,
+                         check_method=check_method)
     say = log or (lambda _m: None)
-
     history: list[DKStep] = []
+    best, stop = _dk_loop(prob, history, max_iter=max_iter, tol=tol, stop_on_increase=stop_on_increase,
+                          fit_weighting=fit_weighting, relaxation=relaxation, say=say)
+    if search > 0 and prob.slots:
+        best, stop = _search_step(prob, best, history, stop, search, search_tie, fit_weighting, say)
+    return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say)
+
+
+def _dk_loop(prob: DKProblem, history: list[DKStep], *, max_iter, tol, stop_on_increase, fit_weighting,
+             relaxation, say) -> tuple[Candidate, str]:
+    """The D-K iterations; appends one :class:`DKStep` per iteration to ``history`` and returns the
+    best candidate (lowest D-step μ) with the stop reason."""
+    P, bs, nmeas, ncon = prob.P, prob.blocks, prob.nmeas, prob.ncon
     fits = None
-    best = None  # (mu, iteration, K, gamma, fits, bounds, next fits)
+    best = None
     stop = "max_iter"
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
         Ps = scaled_plant(P, bs, nmeas, ncon, fits)
         try:
-            K, gamma = kfun(Ps, nmeas, ncon)
+            K, gamma = prob.k_step(Ps, nmeas, ncon)
         except Exception as exc:
             if best is None:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
@@ -155,42 +118,46 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
             if best is None:
                 raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
             break
-        mb = dfun(freqresp(cl, om_fit), bs)
+        mb = prob.d_step(freqresp(cl, prob.omega_fit), bs)
         mu_peak = float(np.max(mb.upper))
         orders, errs = fit_summary(fits)
         # fit this K's D-scales now (they are also the result's "next" scalings)
-        new_fits = fit_scalings(mb, bs, slots, ffun, om_fit, dt, fit_weighting, fits, relaxation)
+        new_fits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting, fits,
+                                relaxation)
         secs = time.perf_counter() - t0
         history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs))
         say(f"dk {it:2d}: gamma {gamma:.5f}  mu {mu_peak:.5f}  orders {list(orders)}  {secs:5.2f} s")
         prev = history[-2].mu if len(history) > 1 else None
-        if best is None or mu_peak < best[0]:
-            best = (mu_peak, it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
+        if best is None or mu_peak < best.level:
+            best = Candidate(K=K, gamma=float(gamma), level=mu_peak, iteration=it,
+                             scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=new_fits)
         why = stop_rule(mu_peak, prev, tol, stop_on_increase, "mu", it)
         if why:
             stop = why
             break
         fits = new_fits
+    return best, stop
 
-    mu_d, it_best, K, gamma, used_fits, mb_design, next_fits = best
-    used_W = tuple(f.W for f in used_fits)
-    if search > 0 and slots:
-        t0 = time.perf_counter()
-        start = next_fits
-        sW, sK, sg, nev = direct_search(P, bs, nmeas, ncon, kfun, start, search, search_tie,
-                                        om_fit, ffun, dt, say)
-        if sK is not None and stability_margin(lft_lower(P, sK, nmeas, ncon)) > 0:
-            mb = dfun(freqresp(lft_lower(P, sK, nmeas, ncon), om_fit), bs)
-            mu_s = float(np.max(mb.upper))
-            orders = tuple(int(W.nstates) for W in sW)
-            secs = time.perf_counter() - t0
-            history.append(DKStep(len(history) + 1, float(sg), mu_s, orders, (), secs, "search"))
-            say(f"dk {len(history):2d}: gamma {sg:.5f}  mu {mu_s:.5f}  orders {list(orders)}  "
-                f"{secs:5.2f} s  (direct search, {nev} K-steps)")
-            if mu_s < mu_d:
-                next_fits = fit_scalings(mb, bs, slots, ffun, om_fit, dt, fit_weighting)
-                mu_d, it_best, K, gamma, used_W, mb_design = mu_s, len(history), sK, float(sg), tuple(sW), mb
-                stop += f"; then direct search ({nev} K-steps)"
-    return finish(P, K, bs, slots, used_W, omega, om_fit, nmeas, ncon, gamma, check_factor, check_method,
-                  history=history, it_best=it_best, next_fits=next_fits, stop=stop, mb_design=mb_design,
-                  t_start=t_start, say=say)
+
+def _search_step(prob: DKProblem, best: Candidate, history: list[DKStep], stop: str, budget: int, tie: bool,
+                 fit_weighting, say) -> tuple[Candidate, str]:
+    """The optional direct search from the best candidate's fitted D-scales; its point is logged as one
+    ``kind="search"`` step and replaces the candidate only if its D-step μ is lower."""
+    P, nmeas, ncon = prob.P, prob.nmeas, prob.ncon
+    t0 = time.perf_counter()
+    found = direct_search(prob, best.next_fits, budget, tie, say)
+    if found.K is None or stability_margin(lft_lower(P, found.K, nmeas, ncon)) <= 0:
+        return best, stop
+    mb = prob.d_step(freqresp(lft_lower(P, found.K, nmeas, ncon), prob.omega_fit), prob.blocks)
+    mu_s = float(np.max(mb.upper))
+    orders = tuple(int(W.nstates) for W in found.scalings)
+    secs = time.perf_counter() - t0
+    history.append(DKStep(len(history) + 1, float(found.gamma), mu_s, orders, (), secs, "search"))
+    say(f"dk {len(history):2d}: gamma {found.gamma:.5f}  mu {mu_s:.5f}  orders {list(orders)}  "
+        f"{secs:5.2f} s  (direct search, {found.evaluations} K-steps)")
+    if mu_s >= best.level:
+        return best, stop
+    next_fits = fit_scalings(mb, prob.blocks, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting)
+    return (Candidate(K=found.K, gamma=float(found.gamma), level=mu_s, iteration=len(history),
+                      scalings=tuple(found.scalings), bounds=mb, next_fits=next_fits),
+            stop + f"; then direct search ({found.evaluations} K-steps)")

@@ -1,4 +1,5 @@
-"""Records of a D-K run: one :class:`DKStep` per iteration and the :class:`MusynResult`."""
+"""Records of a D-K run: one :class:`DKStep` per iteration, the :class:`Candidate` controllers the
+loop keeps, and the :class:`MusynResult`."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from ..certificate import Certificate
 from ..magfit import MagFit
+from ..mu import MuBounds, SkewedMu
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,7 @@ class MusynResult:
     gamma: float
     omega: np.ndarray
     omega_check: np.ndarray
-    bounds: object
+    bounds: MuBounds | SkewedMu
     history: tuple[DKStep, ...]
     best_iteration: int
     scalings: tuple[control.StateSpace, ...]
@@ -68,6 +70,27 @@ class MusynResult:
     stop_reason: str
     certificate: Certificate
     seconds: float
-    design_bounds: object = field(default=None, repr=False)
+    design_bounds: MuBounds | None = field(default=None, repr=False)
     omega_fit: np.ndarray | None = field(default=None, repr=False)
     alpha: float | None = None
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A controller the D-K loop may return, with what it was designed with and its D-step.
+
+    ``level``: the value the loop ranks candidates by (the D-step's μ peak for :func:`musyn`, the
+    certified ``α`` for :func:`skewed_musyn`); ``gamma``: its K-step's scaled ‖·‖∞;
+    ``iteration``: its index in the history (1-based).  ``scalings``: the fitted D-scales
+    (``StateSpace``, one per slot) of the plant ``K`` was designed on (empty: the unscaled first
+    step); ``bounds``: its D-step (``MuBounds`` on the fit grid); ``next_fits``: the ``MagFit`` of
+    that D-step's scaling data.
+    """
+
+    K: control.StateSpace
+    gamma: float
+    level: float
+    iteration: int
+    scalings: tuple[control.StateSpace, ...]
+    bounds: MuBounds
+    next_fits: tuple[MagFit, ...]

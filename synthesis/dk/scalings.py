@@ -3,6 +3,8 @@ D-fits, the scaled plant ``diag(D_l, I) P diag(D_r⁻¹, I)`` and the bound the 
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import control
 import numpy as np
 
@@ -12,20 +14,29 @@ from ..mu import BlockStructure
 from ..mu import _scale_perf as scale_performance  # public in synthesis.mu as scale_performance
 
 
-def as_structure(blocks):
+class Slot(NamedTuple):
+    """One scalar the D-K loop fits: the block's index, the diagonal entry of a scalar block
+    (``None`` for a full block, whose ``d`` scales all its channels) and a label for reports."""
+
+    block: int
+    entry: int | None
+    label: str
+
+
+def as_structure(blocks) -> BlockStructure:
     return blocks if isinstance(blocks, BlockStructure) else BlockStructure.from_list(blocks)
 
 
-def scalar_slots(bs) -> list[tuple[int, int | None, str]]:
-    """The scalars the D-K loop fits: (block index, diagonal entry or None, label).  The last block is
-    the normalisation (d = 1) and gets none."""
+def scalar_slots(bs) -> list[Slot]:
+    """The scalars the D-K loop fits, in block order.  The last block is the normalisation (d = 1)
+    and gets none."""
     slots = []
     for i, b in enumerate(bs.blocks[:-1]):
         if b.is_full:
-            slots.append((i, None, f"block {i + 1}"))
+            slots.append(Slot(i, None, f"block {i + 1}"))
         else:
             for j in range(b.rows):
-                slots.append((i, j, f"block {i + 1} entry {j + 1}"))
+                slots.append(Slot(i, j, f"block {i + 1} entry {j + 1}"))
     return slots
 
 

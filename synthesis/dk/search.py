@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
 import control
 import numpy as np
@@ -11,7 +12,8 @@ import scipy.optimize
 from ..lti import bilinear_to_continuous, bilinear_to_discrete, freqresp, lft_lower, ss_data, stability_margin
 from ..norms import hinfnorm
 from .grids import outside_band
-from .scalings import fitted_bound, scalar_slots, scaled_plant
+from .problem import DKProblem
+from .scalings import fitted_bound, scaled_plant
 from .steps import sb10ad_k_step
 
 
@@ -59,13 +61,26 @@ def _from_params(theta, layout, dt) -> control.StateSpace:
     return control.ss(A, B, C, D, dt)
 
 
-def direct_search(P, bs, nmeas, ncon, kfun, start_fits, budget, tie, omega_fit, ffun, dt, say):
+class SearchResult(NamedTuple):
+    """The best point of :func:`direct_search`: its ``scalings`` (``StateSpace``, one per slot), the
+    K-step's controller ``K`` and ``gamma`` (AB13DD on the scaled closed loop; ∞ if none was found)
+    and the number of K-steps spent."""
+
+    scalings: list[control.StateSpace] | None
+    K: control.StateSpace | None
+    gamma: float
+    evaluations: int
+
+
+def direct_search(prob: DKProblem, start_fits, budget: int, tie: bool, say) -> SearchResult:
     """Derivative-free (Nelder–Mead) search of ``γ*(D) = min_K ‖D_l F_l(P, K) D_r⁻¹‖∞`` over the
     parameters of the scalings, each evaluation one K-step, each point ranked by the peak of
     ``σ̄(D_l N D_r⁻¹)`` over the D-step grid for that K-step's controller.  This minimises the μ-synthesis upper
     bound directly instead of alternating D and K (coordinate descent stalls at non-smooth points
     where neither step alone can improve, Packard & Doyle 1993 §10).  Returns (fits, K, gamma,
     evaluations) of the best point found."""
+    P, bs, nmeas, ncon, dt = prob.P, prob.blocks, prob.nmeas, prob.ncon, prob.dt
+    kfun, ffun, omega_fit = prob.k_step, prob.d_fit, prob.omega_fit
     nslot = len(start_fits)
     if tie:
         mags = np.stack([np.abs(freqresp(f.W, omega_fit)[:, 0, 0]) for f in start_fits], axis=1)
@@ -89,7 +104,7 @@ def direct_search(P, bs, nmeas, ncon, kfun, start_fits, budget, tie, omega_fit, 
         return out * nslot if tie else out
 
     fast = functools.partial(sb10ad_k_step, check=False) if kfun is sb10ad_k_step else kfun
-    slots = scalar_slots(bs)
+    slots = prob.slots
     # rank on the D-step grid plus a decade beyond each end: outside the data the fitted D is free,
     # and a grid-only objective lets the search trade the band edges away
     omega_fit = np.r_[outside_band(omega_fit, dt)[0], omega_fit, outside_band(omega_fit, dt)[1]]
@@ -129,7 +144,7 @@ def direct_search(P, bs, nmeas, ncon, kfun, start_fits, budget, tie, omega_fit, 
     scipy.optimize.minimize(obj, theta0, method="Nelder-Mead",
                   options=dict(maxfev=int(budget), initial_simplex=simplex, xatol=1e-4, fatol=1e-6))
     if best["K"] is None:
-        return None, None, np.inf, count[0]
+        return SearchResult(None, None, np.inf, count[0])
     Ws, K = unpack(best["theta"]), best["K"]
     cl = lft_lower(scaled_plant(P, bs, nmeas, ncon, Ws), K, nmeas, ncon)
-    return Ws, K, (hinfnorm(cl)[0] if stability_margin(cl) > 0 else np.inf), count[0]
+    return SearchResult(Ws, K, hinfnorm(cl)[0] if stability_margin(cl) > 0 else np.inf, count[0])

@@ -12,8 +12,9 @@ import numpy as np
 from ..lti import freqresp, lft_lower, ss_data, stability_margin
 from ..mu import BlockStructure, skewed_mu
 from .certify import finish
-from .musyn import default_log, setup_problem, stop_rule
-from .result import DKStep, MusynResult
+from .musyn import stop_rule
+from .problem import default_log, setup_problem
+from .result import Candidate, DKStep, MusynResult
 from .scalings import as_structure, fit_scalings, fit_summary, scale_perf_rows, scaled_plant
 
 
@@ -131,9 +132,10 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
     K-step finds no robustly stabilising controller.
     """
     t_start = time.perf_counter()
-    P, bs, dt, omega, kfun, dfun, ffun, slots, om_fit = setup_problem(
-        P, blocks, nmeas, ncon, omega, max_iter, k_step, d_step, d_fit, max_order, fit_factor, check_factor)
-    bs = _perf_structure(bs)
+    prob = setup_problem(P, blocks, nmeas, ncon, omega, max_iter=max_iter, k_step=k_step, d_step=d_step,
+                         d_fit=d_fit, max_order=max_order, fit_factor=fit_factor, check_factor=check_factor,
+                         check_method=check_method)
+    prob = replace(prob, blocks=_perf_structure(prob.blocks))
     if not (alpha_tol > 0 and tol > 0):
         raise ValueError(f"tol and alpha_tol must be positive, got {tol}, {alpha_tol}")
     say = log or (lambda _m: None)
@@ -142,9 +144,10 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
     alpha = 1.0 if alpha0 is None else float(alpha0)
     if not (np.isfinite(alpha) and alpha > 0):
         raise ValueError(f"alpha0 must be a positive number, got {alpha0}")
+    P, bs, nmeas, ncon, kfun = prob.P, prob.blocks, prob.nmeas, prob.ncon, prob.k_step
     history: list[DKStep] = []
     fits = None
-    best = None  # (alpha, iteration, K, gamma, used fits, D-step bounds, next fits)
+    best = None
     stop = "max_iter"
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
@@ -171,24 +174,25 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
                 raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
             stop = f"closed loop unstable at iteration {it}"
             break
-        Nf = freqresp(cl, om_fit)
+        Nf = freqresp(cl, prob.omega_fit)
         if it == 1:
             alpha = float(np.max(skewed_mu(Nf, bs, method="fast", lower=False).upper))
             if not np.isfinite(alpha):
                 raise RuntimeError(f"the first K-step's controller (on S_α P, α = {alpha0}) is not robustly "
                                    "stable on the grid; start from another alpha0")
-        mb = dfun(scale_perf_rows(Nf, bs, alpha), bs)
+        mb = prob.d_step(scale_perf_rows(Nf, bs, alpha), bs)
         mu_peak = float(np.max(mb.upper))
         orders, errs = fit_summary(fits)
-        new_fits = fit_scalings(mb, bs, slots, ffun, om_fit, dt)
+        new_fits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt)
         secs = time.perf_counter() - t0
         history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha)))
         say(f"skewed dk {it:2d}: alpha {alpha:.5f}  gamma {gamma:.5f}  mu(S_a N) {mu_peak:.5f}  "
             f"orders {list(orders)}  {nev} K-steps  {secs:5.2f} s")
         prev = history[-2].alpha if len(history) > 1 else None
         # only K-steps with scalings certify their α over the continuum; the first is a fallback
-        if best is None or best[1] == 1 or alpha < best[0]:
-            best = (float(alpha), it, K, float(gamma), tuple(fits) if fits else (), mb, new_fits)
+        if best is None or best.iteration == 1 or alpha < best.level:
+            best = Candidate(K=K, gamma=float(gamma), level=float(alpha), iteration=it,
+                             scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=new_fits)
         why = stop_rule(alpha, prev, tol, stop_on_increase, "alpha", it)
         if why:
             stop = why
@@ -196,8 +200,4 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
         fits = new_fits
         # the next K-step starts just below the current level (its D-step bound says by how much)
         alpha = alpha * min(1.0, max(mu_peak, 0.5))
-
-    alpha_b, it_best, K, gamma, used_fits, mb_design, next_fits = best
-    return finish(P, K, bs, slots, tuple(f.W for f in used_fits), omega, om_fit, nmeas, ncon, gamma,
-                  check_factor, check_method, history=history, it_best=it_best, next_fits=next_fits,
-                  stop=stop, mb_design=mb_design, t_start=t_start, say=say, alpha=alpha_b)
+    return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say, alpha=best.level)

@@ -127,3 +127,21 @@ def magfit_d_fit(max_order: int = 4, order_tol: float = 0.01, tol: float = 1e-3,
                       weights=weights, tol=tol, **kw)
 
     return fit
+
+
+#: The built-in K-steps by name (``musyn(k_step=...)``).
+K_STEPS: dict[str, Callable] = {
+    "riccati": sb10ad_k_step,
+    "lmi": hinfsyn_k_step("lmi"),
+    "hinfsyn-riccati": hinfsyn_k_step("riccati"),
+}
+
+
+def resolve_k_step(k_step: str | Callable) -> Callable:
+    """A K-step callable: ``k_step`` itself, or the built-in of that name (``ValueError`` if unknown)."""
+    if callable(k_step):
+        return k_step
+    if k_step not in K_STEPS:
+        names = ", ".join(repr(k) for k in K_STEPS)
+        raise ValueError(f"unknown k_step {k_step!r}; use {names} or a callable")
+    return K_STEPS[k_step]

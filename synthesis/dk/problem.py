@@ -1,0 +1,84 @@
+"""The validated inputs of a D-K run (:class:`DKProblem`), shared by :func:`musyn` and
+:func:`skewed_musyn`."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from typing import Callable
+
+import control
+import numpy as np
+
+from ..lti import as_ss, partition
+from ..mu import BlockStructure
+from .grids import check_grid
+from .scalings import Slot, as_structure, scalar_slots
+from .steps import magfit_d_fit, mu_d_step, resolve_k_step
+
+
+@dataclass(frozen=True)
+class DKProblem:
+    """A D-K problem after the input checks.
+
+    ``P``: the generalized plant (``StateSpace``), ``blocks`` its structure, ``nmeas``/``ncon`` the
+    sizes of ``y``/``u``, ``dt`` the sample time (0 = continuous).  ``omega`` (rad/s): the design
+    grid; ``omega_fit``: the D-step and D-fit grid (``omega`` refined ``fit_factor`` times, containing
+    it).  ``slots``: the scalars the D-fits scale.  ``k_step``, ``d_step``, ``d_fit``: the three
+    steps as callables.  ``check_factor``, ``check_method``: density and μ method of the final check.
+    """
+
+    P: control.StateSpace
+    blocks: BlockStructure
+    nmeas: int
+    ncon: int
+    dt: float
+    omega: np.ndarray
+    omega_fit: np.ndarray
+    slots: tuple[Slot, ...]
+    k_step: Callable
+    d_step: Callable
+    d_fit: Callable
+    check_factor: int
+    check_method: str
+
+
+def default_log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def setup_problem(P, blocks, nmeas, ncon, omega, *, max_iter, k_step, d_step, d_fit, max_order, fit_factor,
+                  check_factor, check_method) -> DKProblem:
+    """Validated inputs of :func:`musyn` / :func:`skewed_musyn`; raises ``ValueError`` naming the bad
+    argument."""
+    P = as_ss(P, "plant P")
+    partition(P, nmeas, ncon)
+    bs = as_structure(blocks)
+    dt = float(P.dt or 0)
+    if omega is None:
+        omega = (np.logspace(-3, 3, 61) if dt == 0 else
+                 np.logspace(np.log10(np.pi / dt) - 4, np.log10(np.pi / dt), 61))
+    omega = np.asarray(omega, float).ravel()
+    if omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(np.diff(omega) <= 0) or omega[0] < 0:
+        raise ValueError("omega must be a finite, strictly increasing, non-negative grid of >= 2 points")
+    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
+        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
+    if int(check_factor) != check_factor or check_factor < 10:
+        raise ValueError(f"check_factor must be an integer >= 10, got {check_factor}")
+    if max_iter < 1:
+        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
+    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
+    if bs.n_cols != nz or bs.n_rows != nw:
+        raise ValueError(f"blocks have {bs.n_cols} outputs x {bs.n_rows} inputs but P has {nz} "
+                         f"performance/uncertainty outputs and {nw} inputs")
+    kfun = resolve_k_step(k_step)
+    dfun = mu_d_step(d_step) if isinstance(d_step, str) else d_step
+    ffun = d_fit if d_fit is not None else magfit_d_fit(max_order)
+    if int(fit_factor) != fit_factor or fit_factor < 1:
+        raise ValueError(f"fit_factor must be a positive integer, got {fit_factor}")
+    # the D-step and D-fit grid: the design grid refined fit_factor times (it contains omega), so the
+    # fitted scalings are pinned between design points too
+    om_fit = check_grid(omega, int(fit_factor)) if fit_factor > 1 else omega
+    return DKProblem(P=P, blocks=bs, nmeas=int(nmeas), ncon=int(ncon), dt=dt, omega=omega, omega_fit=om_fit,
+                     slots=tuple(scalar_slots(bs)), k_step=kfun, d_step=dfun, d_fit=ffun,
+                     check_factor=int(check_factor), check_method=check_method)
