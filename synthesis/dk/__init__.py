@@ -33,6 +33,7 @@ design grid (and containing it), with the lower bound, so the reported peak is n
 the grid.
 """
 
+from .errors import DKStepError
 from .grids import check_grid
 from .musyn import musyn
 from .result import DKStep, MusynResult
@@ -42,4 +43,4 @@ from .skewed import skewed_musyn
 from .steps import hinfsyn_k_step, magfit_d_fit, mu_d_step, sb10ad_k_step
 
 __all__ = ["musyn", "skewed_musyn", "MusynResult", "DKStep", "scaled_plant", "sb10ad_k_step", "hinfsyn_k_step",
-           "mu_d_step", "magfit_d_fit", "check_grid"]
+           "mu_d_step", "magfit_d_fit", "check_grid", "DKStepError"]

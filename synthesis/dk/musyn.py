@@ -9,6 +9,7 @@ import numpy as np
 
 from ..lti import freqresp, lft_lower, stability_margin
 from .certify import finish
+from .errors import NUMERICAL_ERRORS
 from .problem import DKProblem, default_log, setup_problem
 from .result import Candidate, DKStep, MusynResult
 from .scalings import fit_scalings, fit_summary, scaled_plant
@@ -106,7 +107,7 @@ def _dk_loop(prob: DKProblem, history: list[DKStep], *, max_iter, tol, stop_on_i
         Ps = scaled_plant(P, bs, nmeas, ncon, fits)
         try:
             K, gamma = prob.k_step(Ps, nmeas, ncon)
-        except Exception as exc:
+        except NUMERICAL_ERRORS as exc:
             if best is None:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
             stop = f"K-step failed at iteration {it}: {exc}"

@@ -12,6 +12,7 @@ from ..lti import as_ss, freqresp, ss_data
 from ..magfit import MagFit
 from ..mu import BlockStructure
 from ..mu import _scale_perf as scale_performance  # public in synthesis.mu as scale_performance
+from .errors import DKStepError
 
 
 class Slot(NamedTuple):
@@ -59,7 +60,7 @@ def scaling_data(bounds, bs, slots) -> np.ndarray:
             cols.append(np.sqrt(np.real(np.einsum("fkj,fkj->fj", np.conj(blk), blk)))[:, j] / norm)
     out = np.stack(cols, axis=1) if cols else np.zeros((d.shape[0], 0))
     if not np.all(np.isfinite(out)) or np.any(out <= 0):
-        raise RuntimeError("D-step returned non-positive or non-finite scalings")
+        raise DKStepError("D-step returned non-positive or non-finite scalings")
     return out
 
 

@@ -11,6 +11,7 @@ import scipy.optimize
 
 from ..lti import bilinear_to_continuous, bilinear_to_discrete, freqresp, lft_lower, ss_data, stability_margin
 from ..norms import hinfnorm
+from .errors import NUMERICAL_ERRORS
 from .grids import outside_band
 from .problem import DKProblem
 from .scalings import fitted_bound, scaled_plant
@@ -128,7 +129,7 @@ def direct_search(prob: DKProblem, start_fits, budget: int, tie: bool, say) -> S
         count[0] += 1
         try:
             v, K = value(unpack(theta))
-        except Exception:
+        except NUMERICAL_ERRORS:     # a K-step that fails here is a bad point of the search
             return 1e6
         if not np.isfinite(v):
             return 1e6

@@ -12,6 +12,7 @@ import numpy as np
 from ..lti import freqresp, lft_lower, ss_data, stability_margin
 from ..mu import BlockStructure, skewed_mu
 from .certify import finish
+from .errors import NUMERICAL_ERRORS, DKStepError
 from .musyn import stop_rule
 from .problem import default_log, setup_problem
 from .result import Candidate, DKStep, MusynResult
@@ -82,7 +83,7 @@ def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, max_evals: int = 16):
         elif hi is None:
             if evals >= 8:      # still infeasible: is any α feasible at all?
                 if lo[0] >= 1e6 * float(alpha0):
-                    raise RuntimeError("skewed K-step: γ(α) > 1 for every α up to 1e6·α₀; robust stability "
+                    raise DKStepError("skewed K-step: γ(α) > 1 for every α up to 1e6·α₀; robust stability "
                                        "of the uncertainty blocks is not reached with these scalings")
                 a = 1e6 * float(alpha0)
             else:
@@ -91,7 +92,7 @@ def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, max_evals: int = 16):
             a = a * max(g, 1e-3) * 0.98
         K, g = gam(a)
     if hi is None:
-        raise RuntimeError(f"skewed K-step: no feasible α found in {evals} K-steps (last γ = {g:.4g} at α = {a:.4g})")
+        raise DKStepError(f"skewed K-step: no feasible α found in {evals} K-steps (last γ = {g:.4g} at α = {a:.4g})")
     return hi[2], hi[0], hi[1], evals
 
 
@@ -158,13 +159,13 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
             # on S_{α0} P and its level is the skewed μ of the closed loop on the fit grid
             try:
                 K, gamma = kfun(_divide_outputs(Ps, bs.col_slices[-1], alpha), nmeas, ncon)
-            except Exception as exc:
+            except NUMERICAL_ERRORS as exc:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
             nev = 1
         else:
             try:
                 K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol)
-            except Exception as exc:
+            except NUMERICAL_ERRORS as exc:
                 stop = f"K-step failed at iteration {it}: {exc}"
                 say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
                 break

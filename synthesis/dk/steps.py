@@ -14,6 +14,7 @@ from ..lti import as_ss, bilinear_to_continuous, bilinear_to_discrete, is_discre
 from ..magfit import magfit
 from ..mu import mu_bounds
 from ..norms import hinfnorm
+from .errors import DKStepError
 
 
 def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float | None = None,
@@ -49,7 +50,7 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
             last = exc
             g0 *= 100.0
     else:
-        raise RuntimeError(f"SB10AD K-step failed: {last}")
+        raise DKStepError(f"SB10AD K-step failed: {last}")
     g_est = float(out[0])
 
     def controller(o):
@@ -91,7 +92,7 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
             break
         hi *= 2.0
     else:
-        raise RuntimeError("SB10AD K-step: no verified admissible γ found")
+        raise DKStepError("SB10AD K-step: no verified admissible γ found")
     return bisect_gamma(admissible, 0.0, hi, best, max(gtol, 1e-4))[1]
 
 
@@ -103,7 +104,7 @@ def hinfsyn_k_step(method: str = "lmi", **kwargs) -> Callable:
     def step(P, nmeas, ncon):
         r = hinfsyn(P, nmeas, ncon, method=method, **kwargs)
         if r.K is None or not np.isfinite(r.gamma):
-            raise RuntimeError(f"hinfsyn({method}) K-step failed: status {r.status}")
+            raise DKStepError(f"hinfsyn({method}) K-step failed: status {r.status}")
         return r.K, float(r.gamma)
 
     return step
