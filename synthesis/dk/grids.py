@@ -4,20 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..lti import dense_grid
+
 
 def check_grid(omega, factor: int = 10) -> np.ndarray:
-    """A grid ``factor`` times denser than ``omega`` that contains every point of it (geometric
-    interpolation between neighbours; linear where ``omega`` starts at 0)."""
-    omega = np.asarray(omega, float)
-    if factor < 1 or int(factor) != factor:
-        raise ValueError(f"check factor must be a positive integer, got {factor}")
-    t = np.arange(factor) / factor
-    a, b = omega[:-1], omega[1:]
-    with np.errstate(divide="ignore"):
-        geo = (a > 0)[:, None]
-        seg = np.where(geo, a[:, None] * (b / np.where(a > 0, a, 1))[:, None] ** t[None],
-                       a[:, None] + (b - a)[:, None] * t[None])
-    return np.r_[seg.ravel(), omega[-1]]
+    """A grid ``factor`` times denser than ``omega`` that contains every point of it
+    (:func:`synthesis.lti.dense_grid`, the one dense-grid rule of the package)."""
+    return dense_grid(omega, factor, "check grid")
 
 
 def outside_band(omega: np.ndarray, dt: float, n: int = 10) -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,7 @@ import numpy as np
 from ..lti import as_ss, freqresp, ss_data
 from ..magfit import MagFit
 from ..mu import BlockStructure
-from ..mu import _scale_perf as scale_performance  # public in synthesis.mu as scale_performance
+from ..mu import scale_performance
 from .errors import DKStepError
 
 
