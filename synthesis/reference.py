@@ -26,6 +26,7 @@ __all__ = [
     "DISTILLATION_G0",
     "distillation_plant",
     "distillation_inverse_controller",
+    "acc_benchmark",
 ]
 
 
@@ -204,3 +205,39 @@ def distillation_inverse_controller() -> control.StateSpace:
     C = 0.7 * (1 - 75e-5) * Gi
     D = 52.5 * Gi
     return control.ss(A, B, C, D)
+
+
+def acc_benchmark(k_range: tuple[float, float] = (0.5, 2.0), w_perf: float = 1.0, perf_bandwidth: float = 0.1,
+                  w_u: float = 0.1, w_n: float = 0.1) -> tuple[control.StateSpace, int, int, BlockStructure]:
+    """The ACC two-mass–spring benchmark (Wie & Bernstein 1992) as a robust-performance μ-problem
+    ``(P, nmeas, ncon, blocks)`` with a *real* uncertain spring.
+
+    Unit masses, ``m₁ ẍ₁ = −k (x₁ − x₂) + u``, ``m₂ ẍ₂ = k (x₁ − x₂) + w`` (``w`` the disturbance on
+    the second mass), ``y = x₂ + w_n n``; the stiffness ``k = k₀ + k_d δ``, ``δ ∈ [−1, 1]`` real,
+    ``k₀``/``k_d`` the centre and half-width of ``k_range``.  Inputs ``[w_δ, w, n, u]``, outputs
+    ``[z_δ, z_p, z_u, y]`` with ``z_δ = x₁ − x₂`` (``w_δ = δ z_δ``, entering as ``∓k_d w_δ`` on the
+    two masses), ``z_p = W_p x₂``, ``W_p = w_perf · a/(s + a)``, ``a = perf_bandwidth`` (rad/s), and
+    ``z_u = w_u u``.  Blocks ``[[-1, 0], [2, 2]]``: the real scalar and the 2×2 full performance
+    block.  5 states (``x₁, x₂, ẋ₁, ẋ₂`` and ``W_p``'s).
+    """
+    k_lo, k_hi = (float(x) for x in k_range)
+    if not 0 < k_lo < k_hi:
+        raise ValueError(f"k_range must be (lo, hi) with 0 < lo < hi, got {k_range!r}")
+    k0, kd = 0.5 * (k_lo + k_hi), 0.5 * (k_hi - k_lo)
+    a = float(perf_bandwidth)
+    # states [x1, x2, v1, v2, x_p] with x_p' = -a x_p + a x2 and z_p = w_perf x_p
+    A = np.array([[0, 0, 1, 0, 0], [0, 0, 0, 1, 0], [-k0, k0, 0, 0, 0], [k0, -k0, 0, 0, 0], [0, a, 0, 0, -a]],
+                 float)
+    B = np.zeros((5, 4))
+    B[2, 0], B[3, 0] = -kd, kd      # w_δ: the spring's deviation force
+    B[3, 1] = 1.0                   # w on the second mass
+    B[2, 3] = 1.0                   # u on the first mass
+    C = np.zeros((4, 5))
+    C[0, 0], C[0, 1] = 1.0, -1.0    # z_δ = x1 - x2
+    C[1, 4] = float(w_perf)         # z_p
+    C[3, 1] = 1.0                   # y = x2 + w_n n
+    D = np.zeros((4, 4))
+    D[2, 3] = float(w_u)
+    D[3, 2] = float(w_n)
+    blocks = BlockStructure.from_list([[-1, 0], [2, 2]], performance=-1)
+    return control.ss(A, B, C, D), 1, 1, blocks
