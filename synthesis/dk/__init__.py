@@ -6,13 +6,17 @@ Each iteration alternates three swappable steps (plain callables, as in dkpy):
 * **K-step** ``k_step(Ps, nmeas, ncon) -> (K, gamma)``: an H∞ controller for the *scaled* plant
   ``Ps = diag(D_l, I) P diag(D_r⁻¹, I)``; ``gamma = ‖D_l F_l(P, K) D_r⁻¹‖∞``.  Built-ins:
   ``"riccati"`` (SLICOT SB10AD in its bisection mode, see :func:`sb10ad_k_step`), ``"lmi"`` and
-  ``"hinfsyn-riccati"`` (``synthesis.hinf.hinfsyn`` with that method).
+  ``"hinfsyn-riccati"`` (``synthesis.hinf.hinfsyn`` with that method, warm-started from the
+  previous iteration's bracket).  The loop never goes backwards (:mod:`synthesis.dk.kstep`): the
+  synthesis runs on a minimal, balanced realization of ``Ps`` (and on ``Ps`` as built when that does
+  not win), the controller in hand is measured on the same ``Ps``, and the better is kept.
 * **D-step** ``d_step(N, blocks) -> MuBounds``: the μ upper bound of the closed loop
   ``N = F_l(P, K)(jω)`` with its scalings (``synthesis.mu.mu_bounds``, default ``method="fast"``),
   on the design grid refined ``fit_factor`` times.
 * **D-fit** ``d_fit(omega, mag, dt, weights) -> MagFit``: a stable, minimum-phase rational fit of
   each scaling magnitude (``synthesis.magfit.magfit`` with automatic order selection up to
-  ``max_order``).
+  ``max_order``).  A fit that fails falls back to lower orders, then to the previous iteration's
+  scaling, then to the best constant, with a log line — never an exception from inside the loop.
 
 Scalings.  With ``Δ = blockdiag(Δ_i)``, ``Δ_i`` of size ``rows_i × cols_i``, the closed loop
 ``N`` maps ``[w_Δ; w]`` (Σrows) to ``[z_Δ; z]`` (Σcols); the D-scales are ``D_l = blockdiag(d_i I_{cols_i})``
@@ -24,8 +28,10 @@ magnitude is fitted as its own scalar), which is conservative but keeps every D-
 fit; the μ reported at the end is always the full-structure bound of ``mu_bounds``.  Real blocks
 are treated as complex in the D-K loop (complex μ-synthesis; no G-scales are fitted).
 
-Stopping: relative μ change below ``tol``, a μ increase (the best controller so far is kept), or
-``max_iter``.  Optionally (``search > 0``) the loop is followed by a direct derivative-free search
+Stopping: relative μ change below ``tol``, a μ increase (the best controller so far is kept), the
+controller in hand winning the K-step, or ``max_iter``.  ``MusynResult.history`` records per
+iteration the K-step's bracket, which candidate won and both candidates' γ, the fit orders and
+errors, the fall-backs, and the seconds.  Optionally (``search > 0``) the loop is followed by a direct derivative-free search
 of the scalings' pole/zero parameters on the true objective ``min_K ‖D_l F_l(P, K) D_r⁻¹‖∞``, which
 escapes the points where the alternation stalls.  Each iteration logs one line (iteration, γ,
 μ peak, fit orders, seconds) through ``log``.  The final controller's μ is re-evaluated on a check grid at least 10× denser than the

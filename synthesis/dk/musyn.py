@@ -12,7 +12,8 @@ from .certify import finish
 from .errors import NUMERICAL_ERRORS
 from .problem import DKProblem, default_log, setup_problem
 from .result import Candidate, DKStep, MusynResult
-from .scalings import fit_scalings, fit_summary, scaled_plant
+from .kstep import monotone_k_step
+from .scalings import REALIZATIONS, fit_scalings, fit_summary, scaled_plant
 from .search import direct_search
 
 
@@ -97,7 +98,9 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
 def _dk_loop(prob: DKProblem, history: list[DKStep], *, max_iter, tol, stop_on_increase, fit_weighting,
              relaxation, say) -> tuple[Candidate, str]:
     """The D-K iterations; appends one :class:`DKStep` per iteration to ``history`` and returns the
-    best candidate (lowest D-step μ) with the stop reason."""
+    best candidate (lowest D-step μ) with the stop reason.  Each K-step is
+    :func:`~synthesis.dk.kstep.monotone_k_step`: the best controller so far competes with the new
+    synthesis on the new scaled plant, so neither γ nor the kept μ ever rises."""
     P, bs, nmeas, ncon = prob.P, prob.blocks, prob.nmeas, prob.ncon
     fits = None
     best = None
@@ -105,39 +108,66 @@ def _dk_loop(prob: DKProblem, history: list[DKStep], *, max_iter, tol, stop_on_i
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
         Ps = scaled_plant(P, bs, nmeas, ncon, fits)
+        orders, errs = fit_summary(fits)
         try:
-            K, gamma = prob.k_step(Ps, nmeas, ncon)
-        except NUMERICAL_ERRORS as exc:
-            if best is None:
-                raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
-            stop = f"K-step failed at iteration {it}: {exc}"
-            say(f"dk {it:2d}: K-step failed ({exc}); stopping")
+            ks = monotone_k_step(prob.k_step, Ps, nmeas, ncon, best.K if best else None, REALIZATIONS,
+                                 history[-1].gamma_lower if history else float("nan"))
+        except NUMERICAL_ERRORS as exc:     # raised only without an incumbent, i.e. by the first step
+            raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
+        notes = () if ks.failure is None else (f"K-step failed: {ks.failure}",)
+        rec = dict(iteration=it, gamma=ks.gamma, orders=orders, fit_errors=errs, gamma_lower=ks.gamma_lower,
+                   synthesis_value=ks.synthesis_value, incumbent_value=ks.incumbent_value, k_seconds=ks.seconds)
+        if ks.winner == "incumbent":
+            # the same controller again: its D-step and fits would be those of iteration best.iteration
+            history.append(DKStep(mu=best.level, seconds=time.perf_counter() - t0, winner="incumbent",
+                                  notes=notes, **rec))
+            _say_step(say, history[-1])
+            stop = (f"K-step failed at iteration {it} ({ks.failure}); the best controller is kept" if ks.failure
+                    else f"converged: the controller of iteration {best.iteration} beats the new synthesis on "
+                         f"the iteration-{it} scaled plant")
             break
-        cl = lft_lower(P, K, nmeas, ncon)
+        cl = lft_lower(P, ks.K, nmeas, ncon)
         if stability_margin(cl) <= 0:
-            stop = f"closed loop unstable at iteration {it}"
             if best is None:
                 raise RuntimeError("first K-step: closed loop with the unscaled plant is unstable")
+            stop = f"closed loop unstable at iteration {it}"
             break
         mb = prob.d_step(freqresp(cl, prob.omega_fit), bs)
-        mu_peak = float(np.max(mb.upper))
-        orders, errs = fit_summary(fits)
+        mu_new = float(np.max(mb.upper))
         # fit this K's D-scales now (they are also the result's "next" scalings)
-        new_fits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting, fits,
-                                relaxation)
+        dfits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting, fits,
+                             relaxation)
+        notes += dfits.notes
         secs = time.perf_counter() - t0
-        history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs))
-        say(f"dk {it:2d}: gamma {gamma:.5f}  mu {mu_peak:.5f}  orders {list(orders)}  {secs:5.2f} s")
-        prev = history[-2].mu if len(history) > 1 else None
-        if best is None or mu_peak < best.level:
-            best = Candidate(K=K, gamma=float(gamma), level=mu_peak, iteration=it,
-                             scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=new_fits)
-        why = stop_rule(mu_peak, prev, tol, stop_on_increase, "mu", it)
+        if best is not None and mu_new > best.level:
+            # a lower scaled norm, but a higher μ (the fits were not tight): the best controller stays
+            history.append(DKStep(mu=best.level, seconds=secs, winner="incumbent", mu_synthesis=mu_new,
+                                  notes=notes + (f"new controller's mu {mu_new:.5f} > best {best.level:.5f}",),
+                                  **rec))
+            _say_step(say, history[-1])
+            if stop_on_increase:
+                stop = f"mu increased at iteration {it}"
+                break
+            fits = dfits.fits
+            continue
+        best = Candidate(K=ks.K, gamma=float(ks.gamma), level=mu_new, iteration=it,
+                         scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=dfits.fits)
+        history.append(DKStep(mu=mu_new, seconds=secs, mu_synthesis=mu_new, notes=notes, **rec))
+        _say_step(say, history[-1])
+        why = stop_rule(mu_new, history[-2].mu if len(history) > 1 else None, tol, stop_on_increase, "mu", it)
         if why:
             stop = why
             break
-        fits = new_fits
+        fits = dfits.fits
     return best, stop
+
+
+def _say_step(say, h: DKStep) -> None:
+    """One log line per iteration, one more per note (a D-fit that fell back, a failed synthesis)."""
+    kept = "" if h.winner == "synthesis" else f"  (incumbent kept; synthesis gamma {h.synthesis_value:.5f})"
+    say(f"dk {h.iteration:2d}: gamma {h.gamma:.5f}  mu {h.mu:.5f}  orders {list(h.orders)}  {h.seconds:5.2f} s{kept}")
+    for note in h.notes:
+        say(f"dk {h.iteration:2d}: {note}")
 
 
 def _search_step(prob: DKProblem, best: Candidate, history: list[DKStep], stop: str, budget: int, tie: bool,
@@ -158,7 +188,9 @@ def _search_step(prob: DKProblem, best: Candidate, history: list[DKStep], stop: 
         f"{secs:5.2f} s  (direct search, {found.evaluations} K-steps)")
     if mu_s >= best.level:
         return best, stop
-    next_fits = fit_scalings(mb, prob.blocks, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting)
+    dfits = fit_scalings(mb, prob.blocks, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, fit_weighting)
+    for note in dfits.notes:
+        say(f"dk {len(history):2d}: {note}")
     return (Candidate(K=found.K, gamma=float(found.gamma), level=mu_s, iteration=len(history),
-                      scalings=tuple(found.scalings), bounds=mb, next_fits=next_fits),
+                      scalings=tuple(found.scalings), bounds=mb, next_fits=dfits.fits),
             stop + f"; then direct search ({found.evaluations} K-steps)")

@@ -18,9 +18,19 @@ class DKStep:
     """One D-K iteration: the K-step on the plant scaled by the fits of the previous D-step
     (``kind="dk"``), or the optional direct search on the scalings (``kind="search"``).
 
-    ``gamma``: ‖scaled closed loop‖∞ of the K-step; ``mu``: peak μ upper bound on the design grid
-    for this ``K``; ``orders``/``fit_errors``: the D-fits used by this K-step (one per scaled
-    scalar, empty for the first, unscaled, step); ``seconds``: wall time of the iteration.
+    ``gamma``: ‖scaled closed loop‖∞ of the controller the K-step kept; ``gamma_lower``: the
+    K-step's proven lower end of its γ-bracket (``nan`` when the method proves none).  ``winner``:
+    ``"synthesis"`` (the new controller) or ``"incumbent"`` (the best earlier controller did better
+    on this scaled plant, or the synthesis failed); ``synthesis_value``/``incumbent_value``: both
+    candidates' figure of merit on the scaled plant — γ for a plain K-step, the certified level (α,
+    β) for a level K-step — (``inf``: none, or failed).  ``mu``: peak μ upper bound on the
+    fit grid of the controller the iteration keeps — the best so far, so the history never rises;
+    ``mu_synthesis``: the new controller's own peak when its D-step ran (``nan`` otherwise).
+    ``orders``/``fit_errors``: the D-fits used by this K-step (one per scaled scalar, empty for the
+    first, unscaled, step); ``notes``: fall-backs of the D-fits and a failed synthesis;
+    ``k_seconds``/``seconds``: wall time of the K-step / of the iteration.  Level K-steps
+    (:func:`skewed_musyn`): ``alpha`` the certified level, ``level_lower`` the largest level shown
+    infeasible (``nan`` if none was tried).
     """
 
     iteration: int
@@ -31,6 +41,14 @@ class DKStep:
     seconds: float
     kind: str = "dk"
     alpha: float | None = None
+    gamma_lower: float = float("nan")
+    winner: str = "synthesis"
+    synthesis_value: float = float("nan")
+    incumbent_value: float = float("nan")
+    mu_synthesis: float = float("nan")
+    level_lower: float = float("nan")
+    k_seconds: float = float("nan")
+    notes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

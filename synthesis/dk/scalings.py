@@ -8,11 +8,12 @@ from typing import NamedTuple
 import control
 import numpy as np
 
-from ..lti import as_ss, freqresp, ss_data
-from ..magfit import MagFit
+from ..lti import as_ss, balance, freqresp, ss_data
+from ..magfit import MagFit, magfit
 from ..mu import BlockStructure
 from ..mu import scale_performance
-from .errors import DKStepError
+from ..reduction import balanced_truncation
+from .errors import NUMERICAL_ERRORS, DKStepError
 
 
 class Slot(NamedTuple):
@@ -123,9 +124,37 @@ def scaled_plant(P, blocks, nmeas: int, ncon: int, fits=None) -> control.StateSp
     return control.ss(A, B, C, D, dt)
 
 
-def fitted_bound(N, bs, slots, Ws, omega) -> np.ndarray:
-    """``σ̄(D_l(jω) N D_r(jω)⁻¹)`` per frequency with the rational scalings ``Ws`` (ones if none)."""
-    nf = N.shape[0]
+def prepared_plant(Ps: control.StateSpace, rtol: float = 1e-12) -> control.StateSpace:
+    """``Ps`` in a minimal, balanced realization, for the K-step's γ-iteration.
+
+    Square-root balanced truncation of the stable part (SLICOT AB09MD, unstable part kept exactly)
+    that drops only the states whose Hankel singular values are below ``rtol`` of the largest —
+    uncontrollable or unobservable up to rounding, as products ``D_l P D_r⁻¹`` and loop
+    transformations leave them.  The transfer function is unchanged to that accuracy (the measured
+    relative error must stay below 1e-6, else the diagonally balanced ``Ps`` (TB01ID) is returned),
+    but the realization no longer depends on how ``P`` was built: a plant from ``tf → ss → minreal``,
+    one under a random similarity and one with states rescaled by 10^±2 give the same Riccati
+    problems.
+    """
+    try:
+        red = balanced_truncation(Ps, rtol)
+    except NUMERICAL_ERRORS:
+        return balance(Ps)[0]
+    return red.sys if red.relative_error <= 1e-6 else balance(Ps)[0]
+
+
+def as_built(Ps: control.StateSpace) -> control.StateSpace:
+    return Ps
+
+
+#: The realizations a K-step tries, in order (:func:`~synthesis.dk.kstep.monotone_k_step`).
+REALIZATIONS = (prepared_plant, as_built)
+
+
+def fitted_diagonals(bs, slots, Ws, omega) -> tuple[np.ndarray, np.ndarray]:
+    """The diagonals of ``D_l(jω)`` ``(n_freq, n_cols)`` and ``D_r(jω)`` ``(n_freq, n_rows)`` of the
+    rational scalings ``Ws`` (one per slot; ones where none, and on the last block)."""
+    nf = np.asarray(omega).size
     dl = np.ones((nf, bs.n_cols), complex)
     dr = np.ones((nf, bs.n_rows), complex)
     cs, rs = bs.col_slices, bs.row_slices
@@ -137,22 +166,65 @@ def fitted_bound(N, bs, slots, Ws, omega) -> np.ndarray:
         else:
             dl[:, cs[i].start + j] = g
             dr[:, rs[i].start + j] = g
-    nz, nw = bs.n_cols, bs.n_rows
-    A = dl[:, :, None] * N[:, :nz, :nw] / dr[:, None, :]
+    return dl, dr
+
+
+def fitted_bound(N, bs, slots, Ws, omega) -> np.ndarray:
+    """``σ̄(D_l(jω) N D_r(jω)⁻¹)`` per frequency with the rational scalings ``Ws`` (ones if none)."""
+    dl, dr = fitted_diagonals(bs, slots, Ws, omega)
+    A = dl[:, :, None] * N[:, :bs.n_cols, :bs.n_rows] / dr[:, None, :]
     return np.linalg.svd(A, compute_uv=False)[:, 0]
 
 
-def fit_scalings(mb, bs, slots, ffun, om_fit, dt, weighting=None, prev=None, relaxation: float = 1.0):
+class DFits(NamedTuple):
+    """The D-fits of one D-step: one ``MagFit`` per slot, and a line per slot whose fit fell back."""
+
+    fits: tuple[MagFit, ...]
+    notes: tuple[str, ...]
+
+
+def fit_scalings(mb, bs, slots, ffun, om_fit, dt, weighting=None, prev=None, relaxation: float = 1.0) -> DFits:
     """The D-fits of a D-step result ``mb``: one ``MagFit`` per scalar slot of its scaling data
     (:func:`scaling_data`), per-frequency weights by ``weighting`` (:func:`_fit_weights`), the data
     optionally relaxed in log space from the previous fits ``prev``,
-    ``d ← d_prev (d / d_prev)^relaxation``."""
+    ``d ← d_prev (d / d_prev)^relaxation``.  A fit that fails (:data:`NUMERICAL_ERRORS`, e.g. magfit
+    cannot make it positive) falls back (:func:`_fit_with_fallback`) and says so in ``notes``."""
     dd = scaling_data(mb, bs, slots)
     if relaxation != 1.0 and prev:
         prev_mag = np.stack([np.abs(freqresp(f.W, om_fit)[:, 0, 0]) for f in prev], axis=1)
         dd = prev_mag * (dd / prev_mag) ** relaxation
-    wts = _fit_weights(np.asarray(mb.upper), weighting)
-    return tuple(ffun(om_fit, dd[:, k], dt, wts) for k in range(dd.shape[1]))
+    return fit_data(dd, slots, ffun, om_fit, dt, _fit_weights(np.asarray(mb.upper), weighting), prev)
+
+
+def fit_data(dd: np.ndarray, slots, ffun, om_fit, dt, weights=None, prev=None) -> DFits:
+    """One D-fit per slot of the scaling magnitudes ``dd`` ``(n_freq, n_slots)`` on ``om_fit``, each
+    falling back when it fails (:func:`_fit_with_fallback`)."""
+    fits, notes = [], []
+    for k, slot in enumerate(slots):
+        fit, note = _fit_with_fallback(ffun, om_fit, dd[:, k], dt, weights, prev[k] if prev else None, slot.label)
+        fits.append(fit)
+        if note:
+            notes.append(note)
+    return DFits(tuple(fits), tuple(notes))
+
+
+def _fit_with_fallback(ffun, omega, mag, dt, weights, prev: MagFit | None, label: str) -> tuple[MagFit, str | None]:
+    """``ffun``'s fit of one slot, or when it fails: the same fit at lower orders (if ``ffun`` offers
+    ``with_max_order``), else the previous iteration's fit of this slot, else the best constant —
+    every one a valid (stable, minimum-phase) scaling, so the loop goes on."""
+    try:
+        return ffun(omega, mag, dt, weights), None
+    except NUMERICAL_ERRORS as exc:
+        why = f"D-fit {label}: {exc}"
+    lower = getattr(ffun, "with_max_order", None)
+    for n in range(int(getattr(ffun, "max_order", 0)) - 1, -1, -1) if lower else ():
+        try:
+            return lower(n)(omega, mag, dt, weights), f"{why}; fitted with order <= {n} instead"
+        except NUMERICAL_ERRORS:
+            continue
+    if prev is not None:
+        return prev, f"{why}; the previous iteration's scaling is kept"
+    return magfit(omega, mag, 0, dt=dt, weights=weights), f"{why}; a constant scaling is used"
 
 
 def fit_summary(fits) -> tuple[tuple[int, ...], tuple[float, ...]]:

@@ -14,7 +14,7 @@ from ..norms import hinfnorm
 from .errors import NUMERICAL_ERRORS
 from .grids import outside_band
 from .problem import DKProblem
-from .scalings import fitted_bound, scaled_plant
+from .scalings import fitted_bound, prepared_plant, scaled_plant
 from .steps import sb10ad_k_step
 
 
@@ -113,14 +113,14 @@ def direct_search(prob: DKProblem, start_fits, budget: int, tie: bool, say) -> S
     def value(Wl):
         """max over the D-step grid of σ̄(D_l N D_r⁻¹) for the K-step's K: a μ upper bound of that K
         on the grid, cheap to evaluate and immune to a solver's optimistic γ."""
-        K, g = fast(scaled_plant(P, bs, nmeas, ncon, Wl), nmeas, ncon)
+        K, g = fast(prepared_plant(scaled_plant(P, bs, nmeas, ncon, Wl)), nmeas, ncon)
         cl = lft_lower(P, K, nmeas, ncon)
         if stability_margin(cl) <= 0:
             return np.inf, K
         v = float(np.max(fitted_bound(freqresp(cl, omega_fit), bs, slots, Wl, omega_fit)))
         if fast is not kfun and v > g * (1 + 1e-2):
             # SB10AD's bisection ended on a poor controller: take the verified K-step instead
-            K, g = kfun(scaled_plant(P, bs, nmeas, ncon, Wl), nmeas, ncon)
+            K, g = kfun(prepared_plant(scaled_plant(P, bs, nmeas, ncon, Wl)), nmeas, ncon)
             cl = lft_lower(P, K, nmeas, ncon)
             v = float(np.max(fitted_bound(freqresp(cl, omega_fit), bs, slots, Wl, omega_fit)))
         return v, K

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import replace
 from typing import Callable
@@ -12,11 +13,13 @@ import numpy as np
 from ..lti import freqresp, lft_lower, ss_data, stability_margin
 from ..mu import BlockStructure, skewed_mu
 from .certify import finish
-from .errors import NUMERICAL_ERRORS, DKStepError
+from .errors import NUMERICAL_ERRORS
 from .musyn import stop_rule
 from .problem import default_log, setup_problem
 from .result import Candidate, DKStep, MusynResult
-from .scalings import as_structure, fit_scalings, fit_summary, scale_perf_rows, scaled_plant
+from .levels import monotone_level_k_step
+from .scalings import (REALIZATIONS, as_structure, fit_scalings, fit_summary, prepared_plant, scale_perf_rows,
+                       scaled_plant)
 
 
 def _perf_structure(blocks):
@@ -36,64 +39,6 @@ def _divide_outputs(P, rows: slice, alpha: float) -> control.StateSpace:
     C[rows] /= alpha
     D[rows] /= alpha
     return control.ss(A, B, C, D, P.dt)
-
-
-def _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha0, rtol, max_evals: int = 16):
-    """Skewed K-step: the smallest ``α`` for which some ``K`` reaches ``‖S_α F_l(P_s, K)‖∞ ≤ 1``.
-
-    ``γ(α) = min_K ‖S_α F_l(P_s, K)‖∞`` (by ``kfun``) is non-increasing in ``α`` (dividing more of the
-    outputs can only lower the optimum), with ``γ ≈ c/α`` where the performance channel dominates
-    and ``γ → γ_u`` (the robust-stability level) as ``α → ∞``.  The root of ``log γ(log α) = 0`` is
-    bracketed by steps ``α ← α γ (1 ± 0.02)`` (exact when ``γ ∝ 1/α``), then refined by secant steps
-    in ``(log α, log γ)`` inside the bracket (a bisection whenever a step shrinks it by less than
-    half) to ``α_hi/α_lo − 1 ≤ rtol``, at most ``max_evals`` γ-iterations.  Returns
-    ``(K, α, γ, evaluations)`` with ``γ(α) ≤ 1`` verified by ``kfun``.  Raises ``RuntimeError`` when
-    no ``α`` up to ``10⁶ α₀`` is feasible (``γ_u ≥ 1``: robust stability is not reached with these
-    scalings)."""
-    rows = bs.col_slices[-1]
-    evals = 0
-
-    def gam(a):
-        nonlocal evals
-        evals += 1
-        K, g = kfun(_divide_outputs(Ps, rows, a), nmeas, ncon)
-        return K, float(g)
-
-    a = float(alpha0)
-    K, g = gam(a)
-    lo = hi = None          # lo = (α, γ > 1); hi = (α, γ ≤ 1, K)
-    width = np.inf          # log-width of the bracket before the last step
-    while True:
-        if g <= 1.0:
-            hi = (a, g, K)
-        else:
-            lo = (a, g)
-        if lo is not None and hi is not None:
-            w = np.log(hi[0] / lo[0])
-            if hi[0] / lo[0] - 1.0 <= rtol or evals >= max_evals:
-                break
-            x1, f1 = np.log(lo[0]), np.log(lo[1])
-            x2, f2 = np.log(hi[0]), np.log(max(hi[1], 1e-300))
-            # secant, kept inside the bracket; a bisection when the last step shrank it too little
-            t = float(np.clip(f1 / (f1 - f2), 0.1, 0.9)) if w <= 0.5 * width else 0.5
-            width = w
-            a = float(np.exp(x1 + t * (x2 - x1)))
-        elif evals >= max_evals:
-            break
-        elif hi is None:
-            if evals >= 8:      # still infeasible: is any α feasible at all?
-                if lo[0] >= 1e6 * float(alpha0):
-                    raise DKStepError("skewed K-step: γ(α) > 1 for every α up to 1e6·α₀; robust stability "
-                                       "of the uncertainty blocks is not reached with these scalings")
-                a = 1e6 * float(alpha0)
-            else:
-                a = a * g * 1.02
-        else:
-            a = a * max(g, 1e-3) * 0.98
-        K, g = gam(a)
-    if hi is None:
-        raise DKStepError(f"skewed K-step: no feasible α found in {evals} K-steps (last γ = {g:.4g} at α = {a:.4g})")
-    return hi[2], hi[0], hi[1], evals
 
 
 def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float | None = None,
@@ -153,22 +98,32 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
         Ps = scaled_plant(P, bs, nmeas, ncon, fits)
+        rec = {}
         if it == 1:
             # no scalings yet: D = I couples the performance inputs into the uncertainty outputs at
             # full weight (‖D S_α F D⁻¹‖ ≥ ‖F_{u,p}‖ for every α), so the first step is a plain K-step
             # on S_{α0} P and its level is the skewed μ of the closed loop on the fit grid
             try:
-                K, gamma = kfun(_divide_outputs(Ps, bs.col_slices[-1], alpha), nmeas, ncon)
+                K, gamma = kfun(_divide_outputs(prepared_plant(Ps), bs.col_slices[-1], alpha), nmeas, ncon)
             except NUMERICAL_ERRORS as exc:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
             nev = 1
         else:
             try:
-                K, alpha, gamma, nev = _alpha_k_step(Ps, bs, nmeas, ncon, kfun, alpha, alpha_tol)
+                rows = bs.col_slices[-1]
+                ks = monotone_level_k_step(lambda S: functools.partial(_divide_outputs, S, rows), kfun, Ps, nmeas,
+                                           ncon, (best.K, best.level), alpha, alpha_tol, REALIZATIONS,
+                                           "skewed K-step")
             except NUMERICAL_ERRORS as exc:
                 stop = f"K-step failed at iteration {it}: {exc}"
                 say(f"skewed dk {it:2d}: K-step failed ({exc}); stopping")
                 break
+            rec = dict(gamma_lower=float("nan"), level_lower=ks.level_lower, winner=ks.winner,
+                       synthesis_value=ks.level_synthesis, incumbent_value=ks.level_incumbent, k_seconds=ks.seconds,
+                       notes=() if ks.failure is None else (f"K-step failed: {ks.failure}",))
+            # an incumbent that wins goes on like a new controller: its D-step at the lower level
+            # it now certifies gives new scalings
+            K, gamma, nev, alpha = ks.K, ks.gamma, ks.evaluations, ks.level
         cl = lft_lower(P, K, nmeas, ncon)
         if stability_margin(cl) <= 0:
             if it == 1:
@@ -184,21 +139,26 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
         mb = prob.d_step(scale_perf_rows(Nf, bs, alpha), bs)
         mu_peak = float(np.max(mb.upper))
         orders, errs = fit_summary(fits)
-        new_fits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt)
         secs = time.perf_counter() - t0
-        history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha)))
+        dfits = fit_scalings(mb, bs, prob.slots, prob.d_fit, prob.omega_fit, prob.dt, prev=fits)
+        history.append(DKStep(it, float(gamma), mu_peak, orders, errs, secs, alpha=float(alpha),
+                              **{**rec, "notes": rec.get("notes", ()) + dfits.notes}))
+        kept = ("" if rec.get("winner", "synthesis") == "synthesis" else
+                f"  (incumbent kept; synthesis alpha {rec['synthesis_value']:.5f})")
         say(f"skewed dk {it:2d}: alpha {alpha:.5f}  gamma {gamma:.5f}  mu(S_a N) {mu_peak:.5f}  "
-            f"orders {list(orders)}  {nev} K-steps  {secs:5.2f} s")
+            f"orders {list(orders)}  {nev} K-steps  {secs:5.2f} s{kept}")
+        for note in history[-1].notes:
+            say(f"skewed dk {it:2d}: {note}")
         prev = history[-2].alpha if len(history) > 1 else None
         # only K-steps with scalings certify their α over the continuum; the first is a fallback
         if best is None or best.iteration == 1 or alpha < best.level:
             best = Candidate(K=K, gamma=float(gamma), level=float(alpha), iteration=it,
-                             scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=new_fits)
+                             scalings=tuple(f.W for f in fits) if fits else (), bounds=mb, next_fits=dfits.fits)
         why = stop_rule(alpha, prev, tol, stop_on_increase, "alpha", it)
         if why:
             stop = why
             break
-        fits = new_fits
+        fits = dfits.fits
         # the next K-step starts just below the current level (its D-step bound says by how much)
         alpha = alpha * min(1.0, max(mu_peak, 0.5))
     return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say, alpha=best.level)

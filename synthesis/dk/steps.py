@@ -3,6 +3,7 @@ D-step (μ upper bound with its scalings) and the D-fit (rational fit of each sc
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import control
@@ -11,15 +12,22 @@ import slycot
 
 from ..hinf import bisect_gamma, hinfsyn
 from ..lti import as_ss, bilinear_to_continuous, bilinear_to_discrete, is_discrete, lft_lower, ss_data, stability_margin
-from ..magfit import magfit
+from ..magfit import MagFit, magfit
 from ..mu import mu_bounds
 from ..norms import hinfnorm
 from .errors import DKStepError
+from .kstep import KStepResult
+
+
+#: SB10AD's answers that mean "γ is below the optimum": not admissible, a Riccati equation without a
+#: stabilising solution, no stabilising controller (the Riccati existence test failed at that γ).
+_INFEASIBLE_INFO = (6, 7, 8, 12)
 
 
 def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float | None = None,
-                  check: bool = True):
-    """K-step by SLICOT SB10AD in its *bisection* mode (``job=1``), returning ``(K, gamma)``.
+                  check: bool = True, full_norm: bool = True) -> KStepResult:
+    """K-step by SLICOT SB10AD in its *bisection* mode (``job=1``): a :class:`KStepResult`
+    (unpacks as ``(K, gamma)``).
 
     Bisection only, because the scan refinement (``job=3``) drives γ so close to the optimum that
     the controller formulas become singular on scaled D-K plants (closed loops with norms in the
@@ -27,13 +35,16 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
     of optimal and well conditioned.  If that controller misses SB10AD's γ (near-singular Riccati
     solutions; SB10AD's bisection can also accept a γ below the optimum), the γ-iteration is redone
     here with verified steps: a trial γ counts as feasible only if the central controller (``job=4``)
-    reaches it by AB13DD.
-    ``gamma`` is re-evaluated by AB13DD on the scaled closed loop
-    (``check=False`` skips that and the stability test and returns SB10AD's admissible γ: for
-    ranking candidates in the direct search, whose winner is re-checked).
+    reaches it by AB13DD.  ``gamma`` is re-evaluated by AB13DD on the scaled closed loop;
+    ``gamma_lower`` is the largest γ at which the Riccati existence test (``job=4``) failed — one
+    probe at ``γ (1 − 10 gtol)`` on the direct path — so ``gamma_lower < γ_opt ≤ gamma``
+    (``check=False`` skips the re-evaluation, the probe and the stability test and returns SB10AD's
+    admissible γ: for ranking candidates in the direct search, whose winner is re-checked;
+    ``full_norm=False`` measures with AB13DD alone, :func:`ab13dd_norm`, for the trials of a level
+    search whose answer is re-measured in full).
     Discrete plants are solved in the bilinear (Tustin) coordinate, which preserves the H∞ norm,
-    and the controller is mapped back.  Raises ``RuntimeError`` if SB10AD fails or the closed loop is
-    unstable.
+    and the controller is mapped back.  Raises :class:`DKStepError` if SB10AD fails or no verified
+    admissible γ is found.
     """
     P = as_ss(P, "scaled plant")
     disc = is_discrete(P)
@@ -52,6 +63,8 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
     else:
         raise DKStepError(f"SB10AD K-step failed: {last}")
     g_est = float(out[0])
+    trials = [0]
+    infeasible = [np.nan]
 
     def controller(o):
         K = control.ss(*o[1:5], 0)
@@ -60,54 +73,97 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
     K = controller(out)
     if not check:
         # SB10AD's own admissible γ (its bisection's upper end): used only to rank candidates
-        return K, g_est
+        return KStepResult(K, g_est)
 
-    def achieved(K):
+    def achieved(K, final=True):
         cl = lft_lower(P, K, nmeas, ncon)
-        return hinfnorm(cl)[0] if stability_margin(cl) > 0 else np.inf
+        if stability_margin(cl) <= 0:
+            return np.inf
+        return hinfnorm(cl)[0] if final else ab13dd_norm(cl)
+
+    def central(gam):
+        """The central controller at γ (job=4), or None where the Riccati existence test fails."""
+        trials[0] += 1
+        try:
+            return controller(slycot.sb10ad(n, m, p, ncon, nmeas, gam, A, B, C, D, job=4))
+        except slycot.exceptions.SlycotArithmeticError as exc:
+            if getattr(exc, "info", None) in _INFEASIBLE_INFO:
+                infeasible[0] = np.nanmax([infeasible[0], gam])
+            return None
 
     def admissible(gam):
-        """Central controller at γ (job=4), accepted only if its AB13DD norm is ≤ γ (1 + 1e-3)."""
-        try:
-            o = slycot.sb10ad(n, m, p, ncon, nmeas, gam, A, B, C, D, job=4)
-        except slycot.exceptions.SlycotArithmeticError:
+        """Central controller at γ, accepted only if its AB13DD norm is ≤ γ (1 + 1e-3)."""
+        Kc = central(gam)
+        if Kc is None:
             return None
-        Kc = controller(o)
-        gk = achieved(Kc)
+        gk = achieved(Kc, final=False)
         return (Kc, gk) if gk <= gam * (1 + 1e-3) else None
 
-    g = achieved(K)
+    g = achieved(K, full_norm)
     if g <= g_est * (1 + 1e-2):
-        return K, g
+        central(g_est * (1 - 10 * gtol))
+        return KStepResult(K, g, float(infeasible[0]), trials[0])
     # SB10AD's bisection ended on a nearly singular controller (Riccati condition ~1e-7) that misses
     # its γ, or accepted a γ below the optimum.  Redo the γ-iteration with every candidate verified:
     # the central controller at the trial γ must reach it (AB13DD), else the γ counts as infeasible.
     best = admissible(g_est * (1 + 1e-3))
-    if best is not None:
-        return best
-    hi = g_est * (1 + 1e-2)
-    for _ in range(12):
-        best = admissible(hi)
-        if best is not None:
-            break
-        hi *= 2.0
-    else:
-        raise DKStepError("SB10AD K-step: no verified admissible γ found")
-    return bisect_gamma(admissible, 0.0, hi, best, max(gtol, 1e-4))[1]
+    if best is None:
+        hi = g_est * (1 + 1e-2)
+        for _ in range(12):
+            best = admissible(hi)
+            if best is not None:
+                break
+            hi *= 2.0
+        else:
+            raise DKStepError("SB10AD K-step: no verified admissible γ found")
+        best = bisect_gamma(admissible, 0.0, hi, best, max(gtol, 1e-4))[1]
+    # the trials used AB13DD alone; the controller returned is measured once more in full
+    return KStepResult(best[0], achieved(best[0], full_norm), float(infeasible[0]), trials[0])
 
 
-def hinfsyn_k_step(method: str = "lmi", **kwargs) -> Callable:
-    """A K-step calling ``synthesis.hinf.hinfsyn(P, nmeas, ncon, method=method, **kwargs)``.
+def ab13dd_norm(sys: control.StateSpace) -> float:
+    """SLICOT AB13DD's H∞ norm of a stable ``sys`` without :func:`synthesis.norms.hinfnorm`'s sweep
+    cross-check: the cheap test inside a γ-iteration, whose answer is re-measured in full."""
+    A, B, C, D = ss_data(sys)
+    n = A.shape[0]
+    if n == 0:
+        return float(np.linalg.norm(D, 2))
+    dico = "D" if is_discrete(sys) else "C"
+    return float(slycot.ab13dd(dico, "I", "S", "D", n, B.shape[1], C.shape[0], A, np.eye(n), B, C, D, 1e-9)[0])
 
-    The callable raises ``RuntimeError`` when hinfsyn's certificate fails (no silent wrong K).
-    """
-    def step(P, nmeas, ncon):
-        r = hinfsyn(P, nmeas, ncon, method=method, **kwargs)
-        if r.K is None or not np.isfinite(r.gamma):
-            raise DKStepError(f"hinfsyn({method}) K-step failed: status {r.status}")
-        return r.K, float(r.gamma)
 
-    return step
+@dataclass(frozen=True)
+class HinfsynKStep:
+    """A K-step by :func:`synthesis.hinf.hinfsyn` (``method``, γ-bracket width ``gtol``, further
+    keywords ``options``), returning a :class:`KStepResult` with hinfsyn's proven ``gamma_lower``.
+
+    ``warm_start``: the D-K loop passes ``gamma_hint = (lo, hi)`` — ``hi`` the incumbent controller's
+    γ on the new scaled plant (an achieved value, so the optimum is below it), ``lo`` the previous
+    K-step's proven lower end — and hinfsyn checks both ends before it bisects (Riccati path).
+    Only a certified controller is accepted (``r.K is not None and r.certificate.passed``: the
+    proven gap is not needed for a K-step); otherwise :class:`DKStepError`."""
+
+    method: str = "riccati"
+    gtol: float = 1e-4
+    options: tuple[tuple[str, object], ...] = ()
+    warm_start: bool = True
+
+    def __call__(self, P, nmeas: int, ncon: int, gamma_hint: tuple[float, float] | None = None) -> KStepResult:
+        kw = dict(self.options)
+        if self.method == "riccati":
+            kw["gtol"] = self.gtol
+            if gamma_hint is not None:
+                kw["gamma_hint"] = gamma_hint
+        r = hinfsyn(P, nmeas, ncon, method=self.method, **kw)
+        if r.K is None or not r.certificate.passed or not np.isfinite(r.gamma):
+            raise DKStepError(f"hinfsyn({self.method}) K-step failed: status {r.status}")
+        return KStepResult(r.K, float(r.gamma), float(r.gamma_lower))
+
+
+def hinfsyn_k_step(method: str = "lmi", gtol: float = 1e-4, **kwargs) -> HinfsynKStep:
+    """A K-step calling ``synthesis.hinf.hinfsyn(P, nmeas, ncon, method=method, **kwargs)``
+    (:class:`HinfsynKStep`)."""
+    return HinfsynKStep(method, float(gtol), tuple(sorted(kwargs.items())))
 
 
 def mu_d_step(method: str = "fast") -> Callable:
@@ -118,16 +174,38 @@ def mu_d_step(method: str = "fast") -> Callable:
     return step
 
 
-def magfit_d_fit(max_order: int = 4, order_tol: float = 0.01, tol: float = 1e-3, **kwargs) -> Callable:
-    """A D-fit: :func:`synthesis.magfit.magfit` with automatic order selection up to ``max_order``
-    (``tol``: relative accuracy of the fit error's bisection; 1e-3 is ample for a D-scale)."""
-    def fit(omega, mag, dt=0.0, weights=None):
-        # continuous: no D-scale root beyond 100× the last design frequency (see magfit's max_root)
-        kw = {"max_root": 100.0 * float(np.max(omega)), **kwargs} if not dt else kwargs
-        return magfit(omega, mag, None, dt=dt, max_order=max_order, order_tol=order_tol,
-                      weights=weights, tol=tol, **kw)
+@dataclass(frozen=True)
+class MagfitDFit:
+    """The built-in D-fit: :func:`synthesis.magfit.magfit` with automatic order selection up to
+    ``max_order`` (``tol``: relative accuracy of the fit error's bisection; 1e-3 is ample for a
+    D-scale; ``options``: further keywords of ``magfit``).  Called as ``fit(omega, mag, dt, weights)
+    -> MagFit``; raises :class:`DKStepError` when magfit cannot make a fit positive, and
+    :meth:`with_max_order` gives the same fit capped at a lower order (the D-K loop's fallback)."""
 
-    return fit
+    max_order: int = 4
+    order_tol: float = 0.01
+    tol: float = 1e-3
+    options: tuple[tuple[str, object], ...] = ()
+
+    def __call__(self, omega, mag, dt: float = 0.0, weights=None) -> MagFit:
+        kw = dict(self.options)
+        if not dt:
+            # continuous: no D-scale root beyond 100× the last design frequency (see magfit's max_root)
+            kw = {"max_root": 100.0 * float(np.max(omega)), **kw}
+        try:
+            return magfit(omega, mag, None, dt=dt, max_order=self.max_order, order_tol=self.order_tol,
+                          weights=weights, tol=self.tol, **kw)
+        except RuntimeError as exc:    # magfit's documented failure: the positivity repair
+            raise DKStepError(str(exc)) from exc
+
+    def with_max_order(self, max_order: int) -> "MagfitDFit":
+        return replace(self, max_order=int(max_order))
+
+
+def magfit_d_fit(max_order: int = 4, order_tol: float = 0.01, tol: float = 1e-3, **kwargs) -> MagfitDFit:
+    """A D-fit: :func:`synthesis.magfit.magfit` with automatic order selection up to ``max_order``
+    (:class:`MagfitDFit`; ``kwargs`` go to ``magfit``)."""
+    return MagfitDFit(int(max_order), float(order_tol), float(tol), tuple(sorted(kwargs.items())))
 
 
 #: The built-in K-steps by name (``musyn(k_step=...)``).

@@ -1,0 +1,168 @@
+"""The D-K iteration never goes backwards: each K-step keeps the better of the new synthesis and the
+controller in hand (both measured by AB13DD on the new scaled plant), a D-fit that fails falls back,
+and real parameters get a certified mixed μ.
+
+Targets: on the S&P distillation problem (S&P 2005 §8.12.4) in other realisations of the same
+plant — built from transfer functions and made minimal, under a random similarity, with states
+rescaled by 10^±2 — three iterations reach μ ≤ 1.0189 (the best published three-iteration figure),
+with a non-increasing history.  Robust performance at level μ on the ACC benchmark is re-checked
+by gridding the real parameter: ‖F_u(N, δ)‖∞ ≤ μ for every |δ| ≤ 1/μ.
+"""
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import pytest
+
+from synthesis.dk import DKStepError, magfit_d_fit, musyn, sb10ad_k_step
+from synthesis.lti import lft_lower, stability_margin
+from synthesis.norms import hinfnorm
+from synthesis.reference import acc_benchmark, distillation_plant
+from test_dk import _siso_mu_plant
+
+OMEGA = np.logspace(-3, 3, 61)
+
+
+def _realisation(name: str) -> control.StateSpace:
+    P = distillation_plant()[0]
+    rng = np.random.default_rng(1)
+    if name == "tf-minreal":
+        return control.minreal(control.ss(control.ss2tf(P)), tol=1e-6, verbose=False)
+    if name == "similarity":
+        return control.similarity_transform(P, rng.normal(size=(P.nstates, P.nstates)))
+    return control.similarity_transform(P, np.diag(10.0 ** rng.uniform(-2, 2, P.nstates)))
+
+
+@pytest.mark.parametrize("name", ["tf-minreal", "similarity", "rescaled"])
+def test_distillation_three_iterations_in_other_realisations(name):
+    """slow (~10 s each): the reference realisation is test_dk's; the same targets here."""
+    _, nm, nc, bs = distillation_plant()
+    Q = _realisation(name)
+    assert Q.nstates == 6
+    r = musyn(Q, bs, nm, nc, OMEGA, max_iter=3, log=None)
+    mus = [h.mu for h in r.history]
+    assert len(mus) == 3 and all(b <= a for a, b in zip(mus, mus[1:]))
+    assert mus[-1] <= 1.0189
+    assert r.certificate.passed, str(r.certificate)
+    # the history a reader can audit: the bracket, the winner and both candidates' γ, the fits, times
+    for h in r.history:
+        assert h.winner in ("synthesis", "incumbent")
+        assert not h.gamma_lower > h.gamma * (1 + 1e-9)     # nan: the step proved no lower end
+        assert h.gamma == (h.synthesis_value if h.winner == "synthesis" else h.incumbent_value)
+        assert 0 < h.k_seconds <= h.seconds
+        assert len(h.orders) == len(h.fit_errors) == (0 if h.iteration == 1 else 2)
+    assert any(np.isfinite(h.gamma_lower) for h in r.history)
+    assert np.isinf(r.history[0].incumbent_value)   # no controller in hand at the first step
+
+
+SISO_OMEGA = np.logspace(-3, 3, 25)
+
+
+def test_poor_or_failing_synthesis_keeps_the_controller_in_hand():
+    """A K-step that, after the first call, returns a controller designed for another problem, or
+    raises: the loop keeps the first controller, records why, and still certifies."""
+    P = _siso_mu_plant()
+    K_other = sb10ad_k_step(P * control.ss([], [], [], np.diag([1.0, 0.05, 1.0])), 1, 1).K
+    calls = []
+
+    def poor(Ps, nmeas, ncon):
+        calls.append(1)
+        if len(calls) == 1:
+            return sb10ad_k_step(Ps, nmeas, ncon)
+        cl = lft_lower(Ps, K_other, nmeas, ncon)
+        return K_other, hinfnorm(cl)[0]
+
+    r = musyn(P, [[1, 1], [1, 1]], 1, 1, SISO_OMEGA, max_iter=3, log=None, k_step=poor)
+    h = r.history
+    assert [x.winner for x in h] == ["synthesis", "incumbent"]
+    assert h[1].synthesis_value > h[1].incumbent_value == h[1].gamma
+    assert h[1].mu == h[0].mu and r.best_iteration == 1
+    assert r.certificate.passed, str(r.certificate)
+
+    def failing(Ps, nmeas, ncon):
+        calls.append(1)
+        if len(calls) > 3:
+            raise DKStepError("no stabilising solution")
+        return sb10ad_k_step(Ps, nmeas, ncon)
+
+    calls.clear()
+    lines = []
+    r = musyn(P, [[1, 1], [1, 1]], 1, 1, SISO_OMEGA, max_iter=4, log=lines.append, k_step=failing)
+    assert [x.winner for x in r.history][-1] == "incumbent"
+    assert any("K-step failed" in n for n in r.history[-1].notes)
+    assert any("K-step failed" in m for m in lines)
+    assert all(b.mu <= a.mu for a, b in zip(r.history, r.history[1:]))
+    assert r.certificate.passed, str(r.certificate)
+
+
+@dataclass(frozen=True)
+class _LowOrderOnly:
+    """A D-fit that fails above order 1 (as magfit does when it cannot make a fit positive)."""
+
+    max_order: int = 4
+
+    def __call__(self, omega, mag, dt=0.0, weights=None):
+        if self.max_order > 1:
+            raise DKStepError(f"magfit: could not make the order-{self.max_order} fit positive")
+        return magfit_d_fit(self.max_order)(omega, mag, dt, weights)
+
+    def with_max_order(self, n):
+        return _LowOrderOnly(n)
+
+
+def test_d_fit_failure_falls_back_with_a_log_line():
+    P = _siso_mu_plant()
+    lines = []
+    r = musyn(P, [[1, 1], [1, 1]], 1, 1, SISO_OMEGA, max_iter=2, d_fit=_LowOrderOnly(), log=lines.append)
+    assert all(o <= 1 for h in r.history for o in h.orders) and r.history[1].orders
+    assert any("fitted with order <= 1 instead" in n for h in r.history for n in h.notes)
+    assert any("fitted with order <= 1 instead" in m for m in lines)
+    assert r.certificate.passed, str(r.certificate)
+
+    def never(omega, mag, dt=0.0, weights=None):
+        raise DKStepError("no fit")
+
+    r = musyn(P, [[1, 1], [1, 1]], 1, 1, SISO_OMEGA, max_iter=2, d_fit=never, log=None)
+    assert any("a constant scaling is used" in n for n in r.history[0].notes)
+    assert r.history[1].orders == (0,)
+    assert r.certificate.passed, str(r.certificate)
+
+
+def test_lmi_k_step_inside_musyn():
+    """k_step="lmi" (hinfsyn's LMI path, certified controllers only) reaches the Riccati K-step's μ."""
+    P = _siso_mu_plant()
+    om = np.logspace(-3, 3, 15)
+    r_lmi = musyn(P, [[1, 1], [1, 1]], 1, 1, om, max_iter=2, k_step="lmi", log=None)
+    r_ric = musyn(P, [[1, 1], [1, 1]], 1, 1, om, max_iter=2, log=None)
+    assert r_lmi.certificate.passed, str(r_lmi.certificate)
+    assert r_lmi.mu == pytest.approx(r_ric.mu, rel=2e-3)
+    assert all(np.isfinite(h.gamma_lower) and h.gamma_lower <= h.gamma for h in r_lmi.history)
+
+
+def _with_delta(cl: control.StateSpace, delta: float) -> control.StateSpace:
+    """``F_u(cl, δ)``: the first input fed back from the first output, ``w_δ = δ z_δ``."""
+    A, B, C, D = cl.A, cl.B, cl.C, cl.D
+    e = 1.0 / (1.0 - delta * D[0, 0])
+    A2 = A + delta * e * np.outer(B[:, 0], C[0])
+    B2 = B[:, 1:] + delta * e * np.outer(B[:, 0], D[0, 1:])
+    C2 = C[1:] + delta * e * np.outer(D[1:, 0], C[0])
+    D2 = D[1:, 1:] + delta * e * np.outer(D[1:, 0], D[0, 1:])
+    return control.ss(A2, B2, C2, D2)
+
+
+def test_acc_benchmark_real_spring_certified_and_gridded():
+    """The real spring stiffness: no exception from the D-fits, the final μ is the mixed μ bound on
+    the check grid (with the real-parameter lower bound), and gridding δ ∈ [−1/μ, 1/μ] confirms
+    robust performance: every closed loop stable with ‖F_u(N, δ)‖∞ ≤ μ."""
+    P, nm, nc, bs = acc_benchmark()
+    r = musyn(P, bs, nm, nc, np.logspace(-2, 2, 31), max_iter=3, fit_factor=1, log=None)
+    assert r.certificate.passed, str(r.certificate)
+    assert 0 < r.mu_lower <= r.mu * (1 + 1e-6)
+    cl = lft_lower(P, r.K, nm, nc)
+    worst = 0.0
+    for delta in np.linspace(-1, 1, 21) / r.mu:
+        T = _with_delta(cl, delta)
+        assert stability_margin(T) > 0
+        worst = max(worst, hinfnorm(T)[0])
+    assert worst <= r.mu * (1 + 1e-6)
