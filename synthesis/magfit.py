@@ -349,7 +349,8 @@ def _certify(W, omega, mag, w, lower, claimed) -> tuple[Certificate, tuple]:
 def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: int = 6,
            lower_bound: bool = False, weights=None, order_tol: float = 0.01,
            target: float | None = None, omega0: float | None = None,
-           tol: float = 1e-7, max_root: float | None = None, upper: float | None = None) -> MagFit:
+           tol: float = 1e-7, max_root: float | None = None, min_root: float | None = None,
+           min_damping: float = 0.0, upper: float | None = None) -> MagFit:
     """Stable, minimum-phase log-Chebyshev fit of magnitude data (see the module docstring).
 
     ``omega``: strictly increasing frequencies (rad/s), shape (m,); ``mag``: magnitudes ``> 0``
@@ -363,7 +364,13 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     (continuous only, rad/s): poles and zeros of modulus beyond it are moved onto that circle (same
     angle) — the fit does not see beyond the data, and a root at 100× the last frequency or more only
     makes ``W``, ``W⁻¹`` stiff (a D-scale's inverse then puts a pole at 7e4 rad/s into a K-step);
-    its factor changes ``|W|`` on the data by ``≲ (ω_max/max_root)²``.  The reported error is the
+    its factor changes ``|W|`` on the data by ``≲ (ω_max/max_root)²``.  ``min_root`` (continuous
+    only, rad/s): likewise, roots of modulus below it are moved onto that circle — a root far below
+    the data (a D-scale zero at 1e-5 rad/s for data from 1e-2) is invisible in the fit but is a
+    near-integrator in every controller designed with ``W``; its factor changes ``|W|`` on the data
+    by ``≲ (min_root/ω_min)²``.  ``min_damping`` (continuous only): complex roots with a damping
+    ratio below it get that damping at the same modulus — a resonance narrower than the grid's
+    spacing is as invisible to the fit as a root beyond the data.  The reported error is the
     final ``W``'s.  ``upper``: a hard cap ``|W| ≤ upper`` imposed at the data and on a uniform
     grid of the whole frequency axis (8192 points in the mapped angle), e.g. to keep an overbound
     below the static bound ``sup γ``; between grid points ``|W|`` may exceed it by rounding-level
@@ -404,8 +411,9 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
         pick = 0
     n, e_lp, b, a = fits[pick]
     W = _build_W(b, a, float(dt), om0)
-    if max_root is not None and dt == 0:
-        W = _clip_roots(W, float(max_root))
+    if (max_root is not None or min_root is not None or min_damping) and dt == 0:
+        W = _clip_roots(W, np.inf if max_root is None else float(max_root),
+                        0.0 if min_root is None else float(min_root), float(min_damping))
     W = _recentre(W, omega, mag, w, lower_bound)
     cert, (e, ew, ratio) = _certify(W, omega, mag, w, lower_bound, e_lp)
     return MagFit(W=W, order=n, error=e, weighted_error=ew, max_ratio=float(ratio.max()),
@@ -414,22 +422,34 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
                   certificate=cert, seconds=time.perf_counter() - t0)
 
 
-def _clip_roots(W, r_max: float) -> control.StateSpace:
-    """``W`` with every pole and zero of modulus ``> r_max`` moved to modulus ``r_max`` (same angle);
-    the gain is fixed afterwards by :func:`_recentre`.  Stability and minimum phase are preserved."""
+def _clip_roots(W, r_max: float, r_min: float = 0.0, zeta_min: float = 0.0) -> control.StateSpace:
+    """``W`` with every pole and zero of modulus ``> r_max`` moved to modulus ``r_max`` and every one
+    of modulus ``< r_min`` to ``r_min`` (same angle), then every root of damping ratio
+    ``−Re r/|r| < zeta_min`` to that damping (same modulus); the gain is fixed afterwards by
+    :func:`_recentre`.  Stability and minimum phase are preserved."""
+    if not 0 <= zeta_min < 1:
+        raise ValueError(f"min_damping must be in [0, 1), got {zeta_min}")
     if not r_max > 0:
         raise ValueError(f"max_root must be positive, got {r_max}")
+    if not 0 <= r_min < r_max:
+        raise ValueError(f"min_root must be non-negative and below max_root, got {r_min}")
     A, B, C, D = ss_data(W)
     if A.shape[0] == 0:
         return W
     p = np.linalg.eigvals(A)
     z = np.linalg.eigvals(A - B @ C / D[0, 0])
-    if np.all(np.abs(p) <= r_max) and np.all(np.abs(z) <= r_max):
+    roots = np.r_[p, z]
+    mods = np.abs(roots)
+    if np.all((mods <= r_max) & (mods >= r_min) & (-roots.real >= zeta_min * mods)):
         return W
 
     def clip(r):
+        m = np.maximum(np.abs(r), 1e-300)
+        r = r * (np.clip(m, r_min, r_max) / m)
         m = np.abs(r)
-        return np.where(m > r_max, r * (r_max / np.maximum(m, 1e-300)), r)
+        light = -r.real < zeta_min * m
+        damped = m * (-zeta_min + 1j * np.sign(r.imag) * np.sqrt(1 - zeta_min**2))
+        return np.where(light, damped, r)
 
     tf = control.tf(np.real(np.poly(clip(z))), np.real(np.poly(clip(p))))
     return control.ss(tf)

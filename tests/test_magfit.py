@@ -154,3 +154,32 @@ def test_max_root_moves_far_roots_onto_the_circle():
     assert np.all(roots(fit.W) <= 1e4 * (1 + 1e-9))
     # moving it costs ≲ (ω_max / max_root)² = 1e-4 on the data
     assert fit.error < 1e-4
+
+
+def _roots(W):
+    A, B, C, D = (np.asarray(M) for M in (W.A, W.B, W.C, W.D))
+    return np.r_[np.linalg.eigvals(A), np.linalg.eigvals(A - B @ C / D[0, 0])]
+
+
+def test_min_root_lifts_roots_far_below_the_data():
+    s = control.tf("s")
+    om = np.logspace(-2, 2, 150)
+    # a zero at 1e-5 rad/s, three decades below the data: |W| ∝ ω at the low end
+    W0 = control.ss((s + 1e-5) * (s / 3 + 1) / ((s + 0.3) * (s / 30 + 1)))
+    mag = np.abs(freqresp(W0, om)[:, 0, 0])
+    assert np.abs(_roots(magfit(om, mag, 2).W)).min() < 1e-4      # the plain fit puts a root there
+    fit = magfit(om, mag, 2, min_root=1e-3)
+    assert np.abs(_roots(fit.W)).min() >= 1e-3 * (1 - 1e-9)
+    # moving it costs ≲ (min_root / ω_min)² = 1e-2 on the data
+    assert fit.error < 1e-2
+
+
+def test_min_damping_damps_resonances_between_grid_points():
+    s = control.tf("s")
+    om = np.logspace(-2, 2, 40)
+    W0 = control.ss((s**2 + 0.002 * s + 1) * (s + 2) / ((s**2 + 0.6 * s + 1) * (s + 0.5)))
+    mag = np.abs(freqresp(W0, om)[:, 0, 0])
+    r = _roots(magfit(om, mag, 3, min_damping=0.05).W)
+    assert np.all(-r.real >= 0.05 * np.abs(r) * (1 - 1e-9))
+    with pytest.raises(ValueError, match="min_damping"):
+        magfit(om, mag, 3, min_damping=1.5)

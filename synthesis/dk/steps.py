@@ -174,6 +174,10 @@ def mu_d_step(method: str = "fast") -> Callable:
     return step
 
 
+#: Smallest damping ratio of a D-scale's complex pole or zero (continuous time).
+D_FIT_MIN_DAMPING = 0.05
+
+
 @dataclass(frozen=True)
 class MagfitDFit:
     """The built-in D-fit: :func:`synthesis.magfit.magfit` with automatic order selection up to
@@ -190,8 +194,13 @@ class MagfitDFit:
     def __call__(self, omega, mag, dt: float = 0.0, weights=None) -> MagFit:
         kw = dict(self.options)
         if not dt:
-            # continuous: no D-scale root beyond 100× the last design frequency (see magfit's max_root)
-            kw = {"max_root": 100.0 * float(np.max(omega)), **kw}
+            # continuous: no D-scale root beyond 100× the last design frequency nor below a tenth of
+            # the first, none with damping below D_FIT_MIN_DAMPING (magfit's max_root, min_root,
+            # min_damping): such a root is invisible to the fit on the grid, but a stiff mode, a
+            # near-integrator or a resonance of every controller designed with the scaling
+            kw = {"max_root": 100.0 * float(np.max(omega)), "min_damping": D_FIT_MIN_DAMPING, **kw}
+            if omega[0] > 0:
+                kw = {"min_root": 0.1 * float(omega[0]), **kw}
         try:
             return magfit(omega, mag, None, dt=dt, max_order=self.max_order, order_tol=self.order_tol,
                           weights=weights, tol=self.tol, **kw)
