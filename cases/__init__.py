@@ -9,6 +9,7 @@ from ._report import CaseContext, Section, fmt, md_table
 CASES: dict[str, str] = {
     "compare-solvers": "cases.compare_solvers",
     "distillation-mu": "cases.distillation_mu",
+    "acc-benchmark": "cases.acc_benchmark",
     "flexible-joint": "cases.flexible_joint",
     "dead-time": "cases.dead_time",
     "youla-l1": "cases.youla_l1",

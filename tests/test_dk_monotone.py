@@ -15,6 +15,7 @@ import control
 import numpy as np
 import pytest
 
+from cases.acc_benchmark import delta_closed
 from synthesis.dk import DKStepError, magfit_d_fit, musyn, sb10ad_k_step
 from synthesis.lti import lft_lower, stability_margin
 from synthesis.norms import hinfnorm
@@ -140,29 +141,29 @@ def test_lmi_k_step_inside_musyn():
     assert all(np.isfinite(h.gamma_lower) and h.gamma_lower <= h.gamma for h in r_lmi.history)
 
 
-def _with_delta(cl: control.StateSpace, delta: float) -> control.StateSpace:
-    """``F_u(cl, δ)``: the first input fed back from the first output, ``w_δ = δ z_δ``."""
-    A, B, C, D = cl.A, cl.B, cl.C, cl.D
-    e = 1.0 / (1.0 - delta * D[0, 0])
-    A2 = A + delta * e * np.outer(B[:, 0], C[0])
-    B2 = B[:, 1:] + delta * e * np.outer(B[:, 0], D[0, 1:])
-    C2 = C[1:] + delta * e * np.outer(D[1:, 0], C[0])
-    D2 = D[1:, 1:] + delta * e * np.outer(D[1:, 0], D[0, 1:])
-    return control.ss(A2, B2, C2, D2)
-
-
-def test_acc_benchmark_real_spring_certified_and_gridded():
-    """The real spring stiffness: no exception from the D-fits, the final μ is the mixed μ bound on
-    the check grid (with the real-parameter lower bound), and gridding δ ∈ [−1/μ, 1/μ] confirms
+def test_acc_benchmark_mixed_beats_complex_and_gridded_delta_confirms():
+    """slow (~25 s).  The real spring stiffness: the D,G-K design's certified mixed μ (the bound on
+    the check grid, with the real-parameter lower bound) is below that of the design that treats
+    δ as complex (1.337; the D,G-K design reaches 1.208), and gridding δ ∈ [−1/μ, 1/μ] confirms
     robust performance: every closed loop stable with ‖F_u(N, δ)‖∞ ≤ μ."""
     P, nm, nc, bs = acc_benchmark()
-    r = musyn(P, bs, nm, nc, np.logspace(-2, 2, 31), max_iter=3, fit_factor=1, log=None)
-    assert r.certificate.passed, str(r.certificate)
-    assert 0 < r.mu_lower <= r.mu * (1 + 1e-6)
+    om = np.logspace(-2, 2, 31)
+    r_c = musyn(P, bs, nm, nc, om, max_iter=3, fit_factor=1, mixed=False, log=None)
+    lines = []
+    r = musyn(P, bs, nm, nc, om, max_iter=6, fit_factor=1, log=lines.append)
+    for res in (r_c, r):
+        assert res.certificate.passed, str(res.certificate)
+        assert 0 < res.mu_lower <= res.mu * (1 + 1e-6)
+    assert r.mu <= 0.95 * r_c.mu
+    assert any(h.kind == "dg" and h.winner == "synthesis" for h in r.history)
+    dg = [h for h in r.history if h.kind == "dg"]
+    assert all(h.g_orders and h.level is not None and h.k_seconds > 0 for h in dg)
+    assert any(m.startswith("dg ") for m in lines)
+    assert "G-scaling" in str(r.certificate)
     cl = lft_lower(P, r.K, nm, nc)
     worst = 0.0
     for delta in np.linspace(-1, 1, 21) / r.mu:
-        T = _with_delta(cl, delta)
+        T = delta_closed(cl, delta)
         assert stability_margin(T) > 0
         worst = max(worst, hinfnorm(T)[0])
     assert worst <= r.mu * (1 + 1e-6)

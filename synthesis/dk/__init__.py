@@ -25,8 +25,11 @@ differently sized identities per side), normalised so the **last** block has ``d
 performance block when it is last).  For a repeated scalar ``δ I_n`` the optimal scaling is a
 full Hermitian matrix; this D-K iteration **restricts it to its diagonal** (each diagonal entry's
 magnitude is fitted as its own scalar), which is conservative but keeps every D-fit a magnitude
-fit; the μ reported at the end is always the full-structure bound of ``mu_bounds``.  Real blocks
-are treated as complex in the D-K loop (complex μ-synthesis; no G-scales are fitted).
+fit; the μ reported at the end is always the full-structure bound of ``mu_bounds``.  Real blocks:
+complex D-K iterations first (the real blocks treated as complex), then D,G-K iterations whose
+K-step sees the D- and G-scalings of the mixed μ upper bound through a loop transformation
+(:mod:`synthesis.dk.dgk`, :mod:`synthesis.dk.mixed`); the final certificate is the mixed μ upper
+bound on the check grid with the real-parameter lower bound.
 
 Stopping: relative μ change below ``tol``, a μ increase (the best controller so far is kept), the
 controller in hand winning the K-step, or ``max_iter``.  ``MusynResult.history`` records per

@@ -12,10 +12,12 @@ import numpy as np
 from ..certificate import Certificate, Check
 from ..lti import freqresp, lft_lower, poles, stability_margin
 from ..mu import MuBounds, SkewedMu, mu_bounds, skewed_mu
+from ..norms import hinfnorm
 from .grids import check_grid, outside_band
 from .problem import DKProblem
 from .result import Candidate, DKStep, MusynResult
-from .scalings import fitted_bound, scale_perf_rows, siso_inverse
+from .mixed import f_values, mobius_levels, real_channels
+from .scalings import fitted_bound, fitted_diagonals, scale_perf_rows, siso_inverse
 
 
 class CheckGrid(NamedTuple):
@@ -40,15 +42,21 @@ def _check_frequencies(prob: DKProblem) -> np.ndarray:
     return om_c[om_c * prob.dt <= np.pi] if prob.dt > 0 else om_c
 
 
-def _on_check_grid(prob: DKProblem, cl: control.StateSpace, scalings, alpha) -> CheckGrid:
+def _on_check_grid(prob: DKProblem, cl: control.StateSpace, best: Candidate, alpha) -> CheckGrid:
     om_c = _check_frequencies(prob)
     N = freqresp(cl, om_c)
     bc = _bounds(prob, N, True, alpha is not None)
     if alpha is not None:
         N = scale_perf_rows(N, prob.blocks, alpha)
-    # the fitted scalings themselves certify σ̄(D_l N D_r⁻¹) as a second, optimiser-free upper bound
-    # per frequency; it also checks the K-step's γ independently of AB13DD
-    up_fit = fitted_bound(N, prob.blocks, prob.slots, scalings, om_c)
+    # the fitted scalings themselves certify σ̄(D_l N D_r⁻¹) (with G-scalings: the D-G bound of the
+    # loop transformation) as a second, optimiser-free upper bound per frequency; it also checks the
+    # K-step's γ (level) independently of AB13DD
+    if best.g_scalings:
+        dl, dr = fitted_diagonals(prob.blocks, prob.slots, best.scalings, om_c)
+        chans = real_channels(prob.blocks, prob.slots)
+        up_fit = mobius_levels(N, prob.blocks, np.abs(dl), np.abs(dr), f_values(best.g_scalings, om_c), chans)
+    else:
+        up_fit = fitted_bound(N, prob.blocks, prob.slots, best.scalings, om_c)
     up_mu = np.asarray(bc.upper)
     return CheckGrid(om_c, bc, up_fit, np.minimum(up_mu, up_fit) if alpha is None else up_mu)
 
@@ -66,11 +74,17 @@ def _checks(prob: DKProblem, best: Candidate, cl, grid: CheckGrid, alpha) -> lis
               f"max relative distance of a design frequency to the check grid ({om_c.size} points)"),
         Check(f"{label} lower <= upper", bool(np.all(lo <= up * (1 + 1e-6))), float(np.max(lo / up)), 1.0,
               "max lower/upper over the check grid"),
-        Check("K-step gamma re-checked", bool(np.max(grid.fitted) <= best.gamma * (1 + 1e-6)),
-              float(np.max(grid.fitted)), best.gamma,
-              "max over the check grid of σ̄(D_l N D_r⁻¹) with the fitted D <= K-step γ"
-              + ("" if alpha is None else f" (performance rows divided by α = {alpha:.6g})")),
     ]
+    if best.k_level is not None:
+        checks.append(Check("K-step level re-checked", bool(np.max(grid.fitted) <= best.k_level * (1 + 1e-6)),
+                            float(np.max(grid.fitted)), best.k_level,
+                            "max over the check grid of the D-G bound of the fitted D- and G-scalings <= "
+                            "the level β the K-step certified"))
+    else:
+        checks.append(Check("K-step gamma re-checked", bool(np.max(grid.fitted) <= best.gamma * (1 + 1e-6)),
+                            float(np.max(grid.fitted)), best.gamma,
+                            "max over the check grid of σ̄(D_l N D_r⁻¹) with the fitted D <= K-step γ"
+                            + ("" if alpha is None else f" (performance rows divided by α = {alpha:.6g})")))
     lo_b, hi_b = outside_band(omega, prob.dt)
     om_out = np.r_[lo_b, hi_b]
     if om_out.size:
@@ -83,6 +97,10 @@ def _checks(prob: DKProblem, best: Candidate, cl, grid: CheckGrid, alpha) -> lis
         marg = (1 - np.max(np.abs(zp))) if prob.dt > 0 else -np.max(zp.real) if zp.size else np.inf
         checks.append(Check(f"scaling {slot.label} stable, minimum phase", bool(marg > 0), float(marg), 0.0,
                             "stability margin of the poles and zeros of d(s)"))
+    for ch, f in zip(real_channels(prob.blocks, prob.slots), best.g_scalings):
+        nrm = hinfnorm(f)[0]
+        checks.append(Check(f"G-scaling {ch.label} stable, norm < 1", bool(nrm < 1), float(nrm), 1.0,
+                            "‖f‖∞ of the loop transformation's f (AB13DD; inf if unstable)"))
     cert_mu = getattr(grid.bounds, "certificate", None)
     if cert_mu is not None:
         checks.append(Check(f"{label} bounds certificate", bool(cert_mu.passed),
@@ -105,7 +123,7 @@ def finish(prob: DKProblem, best: Candidate, *, history: list[DKStep], stop: str
     ``S_α N`` and ``α`` must bound the check-grid skewed μ.  ``upper`` is per frequency the smaller
     of two valid bounds in plain mode (``mu_bounds``' and ``σ̄(D_l N D_r⁻¹)`` with the fitted D)."""
     cl = lft_lower(prob.P, best.K, prob.nmeas, prob.ncon)
-    grid = _on_check_grid(prob, cl, best.scalings, alpha)
+    grid = _on_check_grid(prob, cl, best, alpha)
     checks = _checks(prob, best, cl, grid, alpha)
     label = "mu" if alpha is None else "skewed mu"
     peak, low = float(np.max(grid.upper)), float(np.max(grid.bounds.lower))

@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
 
 from ..lti import freqresp, lft_lower, stability_margin
 from .certify import finish
+from .dgk import EPS, RHO, dg_loop
 from .errors import NUMERICAL_ERRORS
 from .problem import DKProblem, default_log, setup_problem
 from .result import Candidate, DKStep, MusynResult
 from .kstep import monotone_k_step
+from .mixed import complexified
 from .scalings import REALIZATIONS, fit_scalings, fit_summary, scaled_plant
 from .search import direct_search
 
@@ -32,8 +35,8 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
           k_step: str | Callable = "riccati", d_step: str | Callable = "fast",
           d_fit: Callable | None = None, max_order: int = 4, fit_weighting="uniform", fit_factor: int = 4,
           check_factor: int = 10, check_method: str = "fast", stop_on_increase: bool = True,
-          relaxation: float = 1.0, search: int = 0, search_tie: bool = False,
-          log: Callable[[str], None] | None = default_log) -> MusynResult:
+          relaxation: float = 1.0, search: int = 0, search_tie: bool = False, mixed: bool = True,
+          g_order: int = 4, log: Callable[[str], None] | None = default_log) -> MusynResult:
     """D-K iteration for ``P`` with uncertainty structure ``blocks`` (see the module docstring).
 
     Parameters
@@ -72,6 +75,14 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
         Search one scaling shared by all scaled scalars (started at the geometric mean of their
         fits) — fewer parameters; valid for any structure (a common ``d`` commutes with every
         block) but a restriction of the D set.
+    mixed : bool
+        With real blocks in ``blocks``: after ``max_iter // 2`` complex D-K iterations (the real
+        blocks treated as complex repeated scalars), D,G-K iterations from the best controller
+        (:mod:`synthesis.dk.dgk`), ranked by the mixed μ bound.  ``False``: complex D-K throughout.
+        Either way the final ``mu`` is the mixed μ upper bound on the check grid, with the
+        real-parameter lower bound.
+    g_order : int
+        Highest order of a G-scaling's phase fit (per real channel).
     check_factor : int ≥ 10
         Density of the final check grid relative to ``omega``.
     stop_on_increase : bool
@@ -88,10 +99,21 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
                          check_method=check_method)
     say = log or (lambda _m: None)
     history: list[DKStep] = []
-    best, stop = _dk_loop(prob, history, max_iter=max_iter, tol=tol, stop_on_increase=stop_on_increase,
-                          fit_weighting=fit_weighting, relaxation=relaxation, say=say)
-    if search > 0 and prob.slots:
-        best, stop = _search_step(prob, best, history, stop, search, search_tie, fit_weighting, say)
+    loop = dict(tol=tol, stop_on_increase=stop_on_increase, fit_weighting=fit_weighting, relaxation=relaxation,
+                say=say)
+    if not prob.blocks.has_real:
+        best, stop = _dk_loop(prob, history, max_iter=max_iter, **loop)
+        if search > 0 and prob.slots:
+            best, stop = _search_step(prob, best, history, stop, search, search_tie, fit_weighting, say)
+        return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say)
+    # real blocks: complex D-K first (D-scales only: the D-G bound with G = 0) ...
+    n_complex = max_iter if not mixed else max(1, max_iter // 2)
+    best, stop = _dk_loop(replace(prob, blocks=complexified(prob.blocks)), history, max_iter=n_complex, **loop)
+    if mixed and len(history) < max_iter:
+        # ... then D,G-K from its best controller, ranked by the mixed μ bound
+        best, stop_dg = dg_loop(prob, history, best, max_iter=max_iter, tol=tol, rho=RHO, eps=EPS,
+                                g_order=g_order, rtol=1e-3, say=say)
+        stop = f"complex D-K: {stop}; D,G-K: {stop_dg}"
     return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say)
 
 

@@ -30,7 +30,11 @@ class DKStep:
     first, unscaled, step); ``notes``: fall-backs of the D-fits and a failed synthesis;
     ``k_seconds``/``seconds``: wall time of the K-step / of the iteration.  Level K-steps
     (:func:`skewed_musyn`): ``alpha`` the certified level, ``level_lower`` the largest level shown
-    infeasible (``nan`` if none was tried).
+    infeasible (``nan`` if none was tried).  Mixed μ-synthesis: the complex D-K steps come first
+    (``kind="dk"``, real blocks treated as complex, ``mu`` their complex μ), then the D,G-K steps
+    (``kind="dg"``, ``mu`` the mixed μ), with ``level`` the β the K-step certified and
+    ``g_orders``/``g_errors`` the G-fits it used (order of ``w``, distance of its phase to the data
+    intervals in radians).
     """
 
     iteration: int
@@ -49,6 +53,9 @@ class DKStep:
     level_lower: float = float("nan")
     k_seconds: float = float("nan")
     notes: tuple[str, ...] = ()
+    level: float | None = None
+    g_orders: tuple[int, ...] = ()
+    g_errors: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -102,7 +109,9 @@ class Candidate:
     ``iteration``: its index in the history (1-based).  ``scalings``: the fitted D-scales
     (``StateSpace``, one per slot) of the plant ``K`` was designed on (empty: the unscaled first
     step); ``bounds``: its D-step (``MuBounds`` on the fit grid); ``next_fits``: the ``MagFit`` of
-    that D-step's scaling data.
+    that D-step's scaling data.  Mixed μ-synthesis: ``g_scalings`` the G-scalings ``f`` (one per
+    real channel) of its plant and ``k_level`` the level β its K-step certified
+    (``‖T_β‖∞ = gamma ≤ 1``); both empty/``None`` for a K-step without G.
     """
 
     K: control.StateSpace
@@ -112,3 +121,5 @@ class Candidate:
     scalings: tuple[control.StateSpace, ...]
     bounds: MuBounds
     next_fits: tuple[MagFit, ...]
+    g_scalings: tuple[control.StateSpace, ...] = ()
+    k_level: float | None = None
