@@ -68,7 +68,13 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
 
     def controller(o):
         K = control.ss(*o[1:5], 0)
-        return bilinear_to_discrete(K, P.dt) if disc else K
+        if not disc:
+            return K
+        try:
+            return bilinear_to_discrete(K, P.dt)
+        except ValueError as exc:
+            # a controller pole at s = 2/dt (z = ∞): no discrete controller at this γ
+            raise DKStepError(f"SB10AD K-step: {exc}") from exc
 
     K = controller(out)
     if not check:
@@ -85,10 +91,14 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
         """The central controller at γ (job=4), or None where the Riccati existence test fails."""
         trials[0] += 1
         try:
-            return controller(slycot.sb10ad(n, m, p, ncon, nmeas, gam, A, B, C, D, job=4))
+            o = slycot.sb10ad(n, m, p, ncon, nmeas, gam, A, B, C, D, job=4)
         except slycot.exceptions.SlycotArithmeticError as exc:
             if getattr(exc, "info", None) in _INFEASIBLE_INFO:
                 infeasible[0] = np.nanmax([infeasible[0], gam])
+            return None
+        try:
+            return controller(o)
+        except DKStepError:
             return None
 
     def admissible(gam):
