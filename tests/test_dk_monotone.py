@@ -167,3 +167,11 @@ def test_acc_benchmark_mixed_beats_complex_and_gridded_delta_confirms():
         assert stability_margin(T) > 0
         worst = max(worst, hinfnorm(T)[0])
     assert worst <= r.mu * (1 + 1e-6)
+
+
+def test_mixed_bad_input():
+    P, nm, nc, bs = acc_benchmark()
+    with pytest.raises(ValueError, match="g_order"):
+        musyn(P, bs, nm, nc, np.logspace(-2, 2, 11), g_order=1.5, log=None)
+    with pytest.raises(ValueError, match="k_range"):
+        acc_benchmark(k_range=(2.0, 0.5))

@@ -197,6 +197,8 @@ def run(ctx: CaseContext) -> Section:
         red = res.reduction
         md += ["", f"Skewed-μ D-K ({res.dk.stop_reason}; D-K plant reduced from {red.original_order} to "
                f"{red.order} states by balanced truncation, relative error {red.relative_error:.2g}): "
-               + "; ".join(f"iteration {h.iteration}: α = {h.alpha:.4g}" for h in res.dk.history) + "."]
+               + "; ".join(f"iteration {h.iteration}: α = {h.alpha:.4g} ({h.winner}, K-step "
+                           f"{h.k_seconds:.1f} s of {h.seconds:.1f} s)" for h in res.dk.history)
+               + f"; D-K {res.dk.seconds:.1f} s in total."]
     return Section(title="Wafer stage: identification for robust control (Oomen et al. 2014)",
                    markdown="\n".join(md), figures=tuple(figures))

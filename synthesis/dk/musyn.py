@@ -8,6 +8,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..arguments import as_int
 from ..lti import freqresp, lft_lower, stability_margin
 from .certify import finish
 from .dgk import EPS, RHO, dg_loop
@@ -71,6 +72,7 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
         started at the best controller's fitted D-scales (0 = off).  Every parameter value is a
         stable, minimum-phase scaling, so each point is a valid μ upper bound; the result is kept
         only if its μ on the D-step grid is lower, and is logged as one ``kind="search"`` entry.
+        Complex structures only: with real blocks the search is not run (a log line says so).
     search_tie : bool
         Search one scaling shared by all scaled scalars (started at the geometric mean of their
         fits) — fewer parameters; valid for any structure (a common ``d`` commutes with every
@@ -97,6 +99,7 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
     prob = setup_problem(P, blocks, nmeas, ncon, omega, max_iter=max_iter, k_step=k_step, d_step=d_step,
                          d_fit=d_fit, max_order=max_order, fit_factor=fit_factor, check_factor=check_factor,
                          check_method=check_method)
+    g_order = as_int(g_order, "g_order", minimum=1)
     say = log or (lambda _m: None)
     history: list[DKStep] = []
     loop = dict(tol=tol, stop_on_increase=stop_on_increase, fit_weighting=fit_weighting, relaxation=relaxation,
@@ -106,6 +109,8 @@ def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, t
         if search > 0 and prob.slots:
             best, stop = _search_step(prob, best, history, stop, search, search_tie, fit_weighting, say)
         return finish(prob, best, history=history, stop=stop, t_start=t_start, say=say)
+    if search > 0:
+        say("dk   : the direct search of the scalings is for complex structures; not run with real blocks")
     # real blocks: complex D-K first (D-scales only: the D-G bound with G = 0) ...
     n_complex = max_iter if not mixed else max(1, max_iter // 2)
     best, stop = _dk_loop(replace(prob, blocks=complexified(prob.blocks)), history, max_iter=n_complex, **loop)

@@ -108,6 +108,7 @@ def skewed_musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, alpha0: float 
             except NUMERICAL_ERRORS as exc:
                 raise RuntimeError(f"first K-step failed (no stabilising controller found): {exc}") from exc
             nev = 1
+            rec = dict(k_seconds=time.perf_counter() - t0)
         else:
             try:
                 rows = bs.col_slices[-1]
