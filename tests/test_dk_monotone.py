@@ -169,9 +169,15 @@ def test_acc_benchmark_mixed_beats_complex_and_gridded_delta_confirms():
     assert worst <= r.mu * (1 + 1e-6)
 
 
-def test_mixed_bad_input():
+def test_bad_input_is_named():
     P, nm, nc, bs = acc_benchmark()
     with pytest.raises(ValueError, match="g_order"):
         musyn(P, bs, nm, nc, np.logspace(-2, 2, 11), g_order=1.5, log=None)
+    with pytest.raises(ValueError, match="max_iter"):
+        musyn(P, bs, nm, nc, np.logspace(-2, 2, 11), max_iter=2.5, log=None)
+    with pytest.raises(ValueError, match="fit_factor"):
+        musyn(P, bs, nm, nc, np.logspace(-2, 2, 11), fit_factor=1.5, log=None)
+    with pytest.raises(ValueError, match="omega"):
+        musyn(P, bs, nm, nc, np.array([1.0, np.nan, 3.0]), log=None)
     with pytest.raises(ValueError, match="k_range"):
         acc_benchmark(k_range=(2.0, 0.5))

@@ -10,7 +10,8 @@ from typing import Callable
 import control
 import numpy as np
 
-from ..lti import as_ss, partition
+from ..arguments import as_int
+from ..lti import as_ss, partition, validate_omega
 from ..mu import BlockStructure
 from .grids import check_grid
 from .scalings import Slot, as_structure, scalar_slots
@@ -58,24 +59,17 @@ def setup_problem(P, blocks, nmeas, ncon, omega, *, max_iter, k_step, d_step, d_
     if omega is None:
         omega = (np.logspace(-3, 3, 61) if dt == 0 else
                  np.logspace(np.log10(np.pi / dt) - 4, np.log10(np.pi / dt), 61))
-    omega = np.asarray(omega, float).ravel()
-    if omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(np.diff(omega) <= 0) or omega[0] < 0:
-        raise ValueError("omega must be a finite, strictly increasing, non-negative grid of >= 2 points")
-    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
-        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
-    if int(check_factor) != check_factor or check_factor < 10:
-        raise ValueError(f"check_factor must be an integer >= 10, got {check_factor}")
-    if max_iter < 1:
-        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
+    omega = validate_omega(omega, dt, "omega", min_points=2)
+    check_factor = as_int(check_factor, "check_factor", minimum=10)
+    as_int(max_iter, "max_iter", minimum=1)
+    fit_factor = as_int(fit_factor, "fit_factor", minimum=1)
     nz, nw = P.noutputs - nmeas, P.ninputs - ncon
     if bs.n_cols != nz or bs.n_rows != nw:
         raise ValueError(f"blocks have {bs.n_cols} outputs x {bs.n_rows} inputs but P has {nz} "
                          f"performance/uncertainty outputs and {nw} inputs")
     kfun = resolve_k_step(k_step)
     dfun = mu_d_step(d_step) if isinstance(d_step, str) else d_step
-    ffun = d_fit if d_fit is not None else magfit_d_fit(max_order)
-    if int(fit_factor) != fit_factor or fit_factor < 1:
-        raise ValueError(f"fit_factor must be a positive integer, got {fit_factor}")
+    ffun = d_fit if d_fit is not None else magfit_d_fit(as_int(max_order, "max_order", minimum=0))
     # the D-step and D-fit grid: the design grid refined fit_factor times (it contains omega), so the
     # fitted scalings are pinned between design points too
     om_fit = check_grid(omega, int(fit_factor)) if fit_factor > 1 else omega
