@@ -15,8 +15,9 @@ from typing import Callable, NamedTuple
 
 import control
 import numpy as np
+import slycot
 
-from ..lti import lft_lower, stability_margin
+from ..lti import is_discrete, lft_lower, ss_data, stability_margin
 from ..norms import hinfnorm
 from .errors import NUMERICAL_ERRORS, DKStepError
 
@@ -60,10 +61,24 @@ class KStepOutcome(NamedTuple):
     seconds: float
 
 
-def scaled_norm(Ps: control.StateSpace, K: control.StateSpace, nmeas: int, ncon: int) -> float:
-    """``‖F_l(P_s, K)‖∞`` (AB13DD), ``inf`` when that closed loop is unstable."""
+def ab13dd_norm(sys: control.StateSpace) -> float:
+    """SLICOT AB13DD's H∞ norm of a stable ``sys`` without :func:`synthesis.norms.hinfnorm`'s sweep
+    cross-check: the cheap test inside a γ-iteration, whose answer is re-measured in full."""
+    A, B, C, D = ss_data(sys)
+    n = A.shape[0]
+    if n == 0:
+        return float(np.linalg.norm(D, 2))
+    dico = "D" if is_discrete(sys) else "C"
+    return float(slycot.ab13dd(dico, "I", "S", "D", n, B.shape[1], C.shape[0], A, np.eye(n), B, C, D, 1e-9)[0])
+
+
+def scaled_norm(Ps: control.StateSpace, K: control.StateSpace, nmeas: int, ncon: int, full: bool = True) -> float:
+    """``‖F_l(P_s, K)‖∞`` (:func:`synthesis.norms.hinfnorm`; ``full=False``: AB13DD alone, which is
+    never above it), ``inf`` when that closed loop is unstable."""
     cl = lft_lower(Ps, K, nmeas, ncon)
-    return hinfnorm(cl)[0] if stability_margin(cl) > 0 else np.inf
+    if stability_margin(cl) <= 0:
+        return np.inf
+    return hinfnorm(cl)[0] if full else ab13dd_norm(cl)
 
 
 def monotone_k_step(k_step: Callable, Ps: control.StateSpace, nmeas: int, ncon: int,
@@ -82,7 +97,9 @@ def monotone_k_step(k_step: Callable, Ps: control.StateSpace, nmeas: int, ncon: 
     so its bisection starts from the previous iteration instead of from scratch.  Raises
     :class:`DKStepError` when every synthesis fails and there is no incumbent (the first step)."""
     t0 = time.perf_counter()
-    g_inc = scaled_norm(Ps, incumbent, nmeas, ncon) if incumbent is not None else np.inf
+    # the incumbent is ranked by AB13DD alone (never above the full norm, so a synthesis that beats
+    # it beats the full value too); only an incumbent that would win is measured in full
+    g_inc = scaled_norm(Ps, incumbent, nmeas, ncon, full=False) if incumbent is not None else np.inf
     best, failure = None, None
     kw = {}
     if getattr(k_step, "warm_start", False) and np.isfinite(g_inc):
@@ -104,5 +121,9 @@ def monotone_k_step(k_step: Callable, Ps: control.StateSpace, nmeas: int, ncon: 
                             time.perf_counter() - t0)
     if incumbent is None:
         raise DKStepError(failure or "the K-step returned no stabilising controller")
+    g_inc = scaled_norm(Ps, incumbent, nmeas, ncon)
+    if best is not None and g_new < g_inc:
+        return KStepOutcome(best.K, g_new, best.gamma_lower, "synthesis", g_new, g_inc, None,
+                            time.perf_counter() - t0)
     return KStepOutcome(incumbent, g_inc, float("nan"), "incumbent", g_new, g_inc,
                         failure if best is None else None, time.perf_counter() - t0)

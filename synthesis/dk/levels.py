@@ -22,7 +22,8 @@ import numpy as np
 from ..lti import lft_lower, stability_margin
 from ..norms import hinfnorm
 from .errors import NUMERICAL_ERRORS, DKStepError
-from .steps import ab13dd_norm, sb10ad_k_step
+from .kstep import ab13dd_norm
+from .steps import sb10ad_k_step
 
 
 class Level(NamedTuple):

@@ -23,7 +23,8 @@ class DKStep:
     ``"synthesis"`` (the new controller) or ``"incumbent"`` (the best earlier controller did better
     on this scaled plant, or the synthesis failed); ``synthesis_value``/``incumbent_value``: both
     candidates' figure of merit on the scaled plant — γ for a plain K-step, the certified level (α,
-    β) for a level K-step — (``inf``: none, or failed).  ``mu``: peak μ upper bound on the
+    β) for a level K-step — (``inf``: none, or failed; the incumbent's γ is AB13DD's alone when the
+    synthesis beats it, the full :func:`~synthesis.norms.hinfnorm` when it wins).  ``mu``: peak μ upper bound on the
     fit grid of the controller the iteration keeps — the best so far, so the history never rises;
     ``mu_synthesis``: the new controller's own peak when its D-step ran (``nan`` otherwise).
     ``orders``/``fit_errors``: the D-fits used by this K-step (one per scaled scalar, empty for the

@@ -16,7 +16,7 @@ from ..magfit import MagFit, magfit
 from ..mu import mu_bounds
 from ..norms import hinfnorm
 from .errors import DKStepError
-from .kstep import KStepResult
+from .kstep import KStepResult, ab13dd_norm
 
 
 #: SB10AD's answers that mean "γ is below the optimum": not admissible, a Riccati equation without a
@@ -129,17 +129,6 @@ def sb10ad_k_step(P, nmeas: int, ncon: int, *, gtol: float = 1e-4, gamma0: float
         best = bisect_gamma(admissible, 0.0, hi, best, max(gtol, 1e-4))[1]
     # the trials used AB13DD alone; the controller returned is measured once more in full
     return KStepResult(best[0], achieved(best[0], full_norm), float(infeasible[0]), trials[0])
-
-
-def ab13dd_norm(sys: control.StateSpace) -> float:
-    """SLICOT AB13DD's H∞ norm of a stable ``sys`` without :func:`synthesis.norms.hinfnorm`'s sweep
-    cross-check: the cheap test inside a γ-iteration, whose answer is re-measured in full."""
-    A, B, C, D = ss_data(sys)
-    n = A.shape[0]
-    if n == 0:
-        return float(np.linalg.norm(D, 2))
-    dico = "D" if is_discrete(sys) else "C"
-    return float(slycot.ab13dd(dico, "I", "S", "D", n, B.shape[1], C.shape[0], A, np.eye(n), B, C, D, 1e-9)[0])
 
 
 @dataclass(frozen=True)
