@@ -14,9 +14,9 @@ from ..lti import freqresp, lft_lower, poles, stability_margin
 from ..mu import MuBounds, SkewedMu, mu_bounds, skewed_mu
 from ..norms import hinfnorm
 from .grids import check_grid, outside_band
+from .mixed import f_values, mobius_levels, real_channels
 from .problem import DKProblem
 from .result import Candidate, DKStep, MusynResult
-from .mixed import f_values, mobius_levels, real_channels
 from .scalings import fitted_bound, fitted_diagonals, scale_perf_rows, siso_inverse
 
 

@@ -13,10 +13,10 @@ from ..lti import freqresp, lft_lower, stability_margin
 from .certify import finish
 from .dgk import EPS, RHO, dg_loop
 from .errors import NUMERICAL_ERRORS
-from .problem import DKProblem, default_log, setup_problem
-from .result import Candidate, DKStep, MusynResult
 from .kstep import monotone_k_step
 from .mixed import complexified
+from .problem import DKProblem, default_log, setup_problem
+from .result import Candidate, DKStep, MusynResult
 from .scalings import REALIZATIONS, fit_scalings, fit_summary, scaled_plant
 from .search import direct_search
 
