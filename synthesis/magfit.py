@@ -15,26 +15,39 @@ Example 6.7; Wu, Boyd & Vandenberghe 1996 for the spectral-factor parametrisatio
     ``c = cos θ``, numerically sound where raw monomials in ``ω²`` are hopeless beyond order 3.
 2.  ``1/t ≤ B(θ_k)/(d_k² A(θ_k)) ≤ t`` is linear in the coefficients of ``A`` and ``B`` for a fixed
     ``t``, so the problem is quasi-convex: bisection on ``t`` with one LP (SciPy HiGHS) per step.
-    Each LP maximises a uniform slack, so "feasible" means a strictly positive margin, not a solver
-    tolerance; every feasible point's true error tightens the upper bracket at once.  Rows are scaled
-    by the current denominator estimate so that the LP's absolute tolerances act relatively.
-3.  ``A > 0`` and ``B > 0`` on the whole circle: ``A, B ≥ 10⁻⁶ · mean`` imposed on a dense grid
-    (256 points uniform in ``θ``, plus any added below), then checked *exactly* from the critical
-    points of the Chebyshev polynomials; a point where a polynomial still dips below zero is added
-    to the grid and the LP re-solved.  The relative floor keeps poles and zeros off the axis.
+    Each LP maximises a uniform slack, so "feasible" means a margin of at least 1e-7 (relative), not
+    a solver tolerance; every feasible point's true error tightens the upper bracket at once.  Rows
+    are scaled by the current denominator estimate so that the LP's absolute tolerances act
+    relatively, and the data are divided by the centre of their log range first (the result is
+    invariant to the units of the data).
+3.  Constraints on the whole circle — ``A > 0``, ``B > 0``, and with a cap ``|W| ≤ upper`` also
+    ``upper² A − B ≥ 0`` — are imposed with a relative floor on a grid (256 points uniform in θ) and
+    checked *exactly* from the critical points of the Chebyshev polynomials at every accepted LP
+    point; each failing local minimum is added to the grid and the LP re-solved (cutting planes), so
+    the bisection only ever accepts points that satisfy them everywhere.  The relative floor keeps
+    poles and zeros off the axis.
 4.  Spectral factorisation: ``z^n R(z)`` is palindromic; its ``n`` roots inside the unit circle give
     the stable (for ``A``) and minimum-phase (for ``B``) factor.  The continuous ``W`` follows by
     the bilinear map ``z = (ω₀ + s)/(ω₀ − s)``, which maps the unit circle onto the jω axis exactly.
 
 The *one-sided* mode (``lower_bound=True``, :func:`overbound_fit`) imposes ``|W(jω_k)| ≥ γ_k`` at
-every data point and minimises ``max_k |W|/γ_k`` (Oomen et al. 2014, §V-C, the overbound ``W_γ``).
+every data point and minimises ``max_k |W|/γ_k`` (Oomen et al. 2014, §IV-E3, the overbound ``W_γ``).
+With a cap ``upper = sup γ`` (so that ``P_dyn ⊆ P_sta``) the fit must touch the cap at the data's
+peak and have its maximum there: the points within 1e-5 of the cap get ``|W| = upper`` with a double
+root of ``upper² A − B`` built into the parametrisation, ``B = upper² A − P Q`` (``P`` the product of
+``(c − c_k)²``), and ``|W| ≤ upper`` everywhere becomes ``Q ≥ 0`` — an exact, strictly feasible
+formulation instead of a band of width zero.  Pole–zero pairs of a one-sided fit that change ``|W|``
+by less than 0.1 % on the data are removed when the result stays certified (they only shape ``W``
+where there are no data).
 
 Automatic order selection (``order=None``): orders ``0..max_order`` are fitted; the chosen order is
 the **lowest** ``n`` whose error is within ``order_tol`` (log units; 0.01 ≈ 1 %) of the best error
 found, or the lowest order whose error is at most ``target`` when a target is given and reached.
+(The overbound's own selection, trading mean against max ratio, is in :mod:`uncertainty.overbound`.)
 
 Every result re-evaluates the fit from the final state-space ``W`` on the data (its certificate):
-stable, minimum phase, the log-Chebyshev error, and for the one-sided mode ``min |W|/γ ≥ 1``.
+stable, minimum phase, the log-Chebyshev error, for the one-sided mode ``min |W|/γ ≥ 1``, and with a
+cap ``‖W‖∞ ≤ upper (1 + 1e-9)`` by an H∞ norm (AB13DD).
 :func:`sb10yd_fit` wraps SLICOT SB10YD on the same data and returns the same result type, for
 comparison.
 """
@@ -50,13 +63,25 @@ import scipy.optimize as sopt
 from numpy.polynomial import chebyshev as npc
 
 from .certificate import Certificate, Check
-from .lti import bilinear_to_continuous, freqresp, poles, ss_data
+from .lti import bilinear_to_continuous, freqresp, is_stable, poles, ss_data, validate_omega
+from .norms import hinfnorm
 
-__all__ = ["MagFit", "magfit", "overbound_fit", "sb10yd_fit", "fit_error"]
+__all__ = ["MagFit", "magfit", "overbound_fit", "sb10yd_fit", "fit_error", "CAP_RTOL"]
 
-_N_GRID = 256  # positivity grid on the circle (uniform in θ)
-_N_CAP = 8192  # grid of the optional upper cap (uniform in θ)
+_N_GRID = 256  # initial grid on the circle (uniform in θ) for positivity and the cap; cuts add points
 _FLOOR = 1e-6  # relative positivity floor of A and B on the grid, times the data's range (see _LP)
+_TOUCH = 1e-5  # one-sided data within this relative distance below the cap touch it (see _LP): a
+# narrower window between data and cap would be below the resolution of the LPs (see _SLACK_MIN)
+_CUT_ROUNDS = 40  # cutting-plane rounds per LP level before the level counts as not certified
+# least relative slack of the data rows for a level to count as feasible: it keeps the data strictly
+# inside the band by more than the ~1e-9 rounding of the realised W (polynomials near their floor,
+# spectral factors of clustered roots), so that the realisation cannot move the data's argmin ratio
+# away from a touching point; it costs 1e-7 in the error
+_SLACK_MIN = 1e-7
+_PAIR_TOL = 1e-3  # a pole-zero pair changing |W| by less than this (log, peak to peak) on the data is removed
+#: relative tolerance of the certified cap ``‖W‖∞ ≤ upper (1 + CAP_RTOL)``: the 1e-10 margin that keeps an
+#: overbound above its data (see ``_recentre``) plus rounding
+CAP_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -89,30 +114,20 @@ class MagFit:
 
 
 def _check_data(omega, mag, dt: float, weights):
-    omega = np.asarray(omega, dtype=float).ravel()
+    if dt < 0 or not np.isfinite(dt):
+        raise ValueError(f"sample time dt must be >= 0, got {dt}")
+    omega = validate_omega(omega, dt, "omega", min_points=2)
     mag = np.asarray(mag)
     if np.iscomplexobj(mag):
         mag = np.abs(mag)
     mag = np.asarray(mag, dtype=float).ravel()
     if omega.size != mag.size:
         raise ValueError(f"omega has {omega.size} points but the magnitude data has {mag.size}")
-    if omega.size < 2:
-        raise ValueError("need at least 2 frequency points for a magnitude fit")
-    if not np.all(np.isfinite(omega)):
-        raise ValueError("omega contains NaN or infinite entries")
     if not np.all(np.isfinite(mag)):
         raise ValueError("magnitude data contains NaN or infinite entries")
     if np.any(mag <= 0):
         k = int(np.argmin(mag))
         raise ValueError(f"magnitude data must be positive; got {mag[k]:.3g} at omega={omega[k]:.3g}")
-    if np.any(omega < 0):
-        raise ValueError("omega must be non-negative (rad/s)")
-    if np.any(np.diff(omega) <= 0):
-        raise ValueError("omega must be strictly increasing")
-    if dt < 0 or not np.isfinite(dt):
-        raise ValueError(f"sample time dt must be >= 0, got {dt}")
-    if dt > 0 and omega[-1] * dt > np.pi * (1 + 1e-12):
-        raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / dt:.6g} rad/s")
     if weights is None:
         w = np.ones_like(mag)
     else:
@@ -142,23 +157,44 @@ def _cheb_matrix(c: np.ndarray, n: int) -> np.ndarray:
     return np.cos(np.outer(np.arccos(np.clip(c, -1, 1)), np.arange(n + 1)))
 
 
-def _poly_min(p: np.ndarray) -> tuple[float, float]:
-    """Exact minimum of the Chebyshev series ``p`` on [-1, 1] and where it is attained."""
+def _critical_points(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The end points and the real critical points in [-1, 1] of the Chebyshev series ``p``, and
+    ``p`` there: every local minimum on the interval is among them."""
     cand = [-1.0, 1.0]
     if p.size > 2:
         r = npc.chebroots(npc.chebder(p))
         r = r[np.abs(r.imag) < 1e-9].real
         cand += list(r[(r >= -1) & (r <= 1)])
     cand = np.asarray(cand)
-    vals = npc.chebval(cand, p)
+    return cand, npc.chebval(cand, p)
+
+
+def _poly_min(p: np.ndarray) -> tuple[float, float]:
+    """Exact minimum of the Chebyshev series ``p`` on [-1, 1] and where it is attained."""
+    cand, vals = _critical_points(p)
     k = int(np.argmin(vals))
     return float(vals[k]), float(cand[k])
 
 
 class _LP:
-    """The feasibility LPs of one fixed-order fit (internal: holds the rows reused by every step)."""
+    """The feasibility LPs of one fixed-order fit and the semi-infinite constraints they stand for.
 
-    def __init__(self, c, logd, w, n, lower, upper=None):
+    Unknowns: the Chebyshev coefficients ``a`` of ``A`` and ``b`` of ``B`` (``|W|² = B/A`` in
+    ``c = cos θ``).  Uncapped, the LP variables are ``z = [b, a, slack]``.  With a cap,
+    ``B = cap² A − P Q`` with ``Q`` a polynomial of degree ``n − deg P``, the LP variables are
+    ``z = [q, a, slack]``, and ``|W| ≤ cap`` on the whole axis is ``Q ≥ 0``: ``P`` carries the
+    points where the one-sided data touch the cap (``γ_k ≥ cap/(1 + _TOUCH)``), ``(c − c_k)²`` for an
+    interior point and ``1 ∓ c`` at θ = 0 or π.  At such a point ``|W| = cap = max |W|`` is forced,
+    so ``cap² A − B`` must have a double root there; building the root into ``B`` makes it exact and
+    leaves the remaining constraints strictly feasible (a slack row there could only be 0).
+
+    The constraints that must hold on the *whole* circle — ``A > 0``, ``B > 0`` and ``Q > 0`` — are
+    imposed with a relative floor on a grid and then checked exactly (:func:`_poly_min` on the
+    polynomial in ``c``); a point where one fails is added to the grid and the LP re-solved (a
+    cutting-plane loop), so that every point the bisection accepts satisfies them exactly.
+    """
+
+    def __init__(self, c, logd, w, n, lower, cap=None):
         self.n, self.lower, self.w = n, lower, w
         self.V = _cheb_matrix(c, n)
         self.d2 = np.exp(2 * logd)
@@ -168,54 +204,122 @@ class _LP:
         # span 8, which a floor of 1e-6 of the mean forbids (order-4 fits then stall at errors ~0.6)
         self.floor = _FLOOR * min(1.0, float(self.d2.min() / self.d2.max()))
         self.grid = np.cos(np.linspace(0, np.pi, _N_GRID))
-        self.floor_pts: list[float] = []
-        # rows of the optional hard cap |W|² = B/A ≤ upper² on a dense circle grid and at the data
-        # (dense: a cap that is tight at the data's peak must not bulge between grid points); built
-        # once, used by every LP of the bisection
-        self.cap_block = None
-        if upper is not None:
-            Gc = np.vstack([_cheb_matrix(np.cos(np.linspace(0, np.pi, _N_CAP)), n), self.V])
-            self.cap_block = np.hstack([Gc / upper ** 2, -Gc, np.zeros((Gc.shape[0], 1))])   # B/upper² − A ≤ 0
+        self.cuts: list[float] = []
+        self.cap2 = None if cap is None else float(cap) ** 2
+        k1 = n + 1
+        self.touch = np.zeros(c.size, bool)
+        if self.cap2 is None:
+            # z = [b, a]: b = Tb z, a = Ta z
+            self.nq = k1
+            self.Tb = np.hstack([np.eye(k1), np.zeros((k1, k1))])
+            self.Tq = None
+        else:
+            if lower:
+                self.touch = self.d2 * (1 + _TOUCH) ** 2 >= self.cap2
+            P = np.array([1.0])
+            for ck in np.clip(c[self.touch], -1, 1):
+                if ck >= 1 - 1e-14:
+                    P = npc.chebmul(P, [1.0, -1.0])                 # 1 − c
+                elif ck <= -1 + 1e-14:
+                    P = npc.chebmul(P, [1.0, 1.0])                  # 1 + c
+                else:
+                    P = npc.chebmul(P, npc.chebpow([-ck, 1.0], 2))  # (c − c_k)²
+            self.nq = k1 - (P.size - 1)
+            if self.nq >= 1:
+                # Chebyshev product by P as a matrix: column j is the coefficients of P·T_j
+                MP = np.zeros((k1, self.nq))
+                for j in range(self.nq):
+                    col = npc.chebmul(P, np.eye(self.nq)[j])
+                    MP[:col.size, j] = col
+                # b = cap² a − MP q
+                self.Tb = np.hstack([-MP, self.cap2 * np.eye(k1)])
+                self.Tq = np.hstack([np.eye(self.nq), np.zeros((self.nq, k1))])
+        self.Ta = None if self.nq < 1 else np.hstack([np.zeros((k1, self.nq)), np.eye(k1)])
+
+    @property
+    def feasible_at_cap(self) -> bool:
+        """Whether a polynomial ``Q ≥ 0`` is left after the touching roots (else only the constant
+        ``|W| = cap`` meets them)."""
+        return self.nq >= 1
+
+    def coefficients(self, z):
+        """``(b, a)`` of an LP point."""
+        return self.Tb @ z, self.Ta @ z
 
     def solve(self, e: float):
-        """Max-slack LP at error level ``e``; returns (slack, b, a) or None if it failed."""
-        n, V = self.n, self.V
+        """Max-slack LP at error level ``e``; returns (slack, z) or None if it failed."""
+        n, free = self.n, ~self.touch
+        V = self.V[free]
+        d2, sc, w = self.d2[free], self.scale[free], self.w[free]
         m = V.shape[0]
         # band exponent capped: a ratio beyond e^±40 is no constraint worth the conditioning
-        x = np.minimum(2 * e / self.w, 40.0)
+        x = np.minimum(2 * e / w, 40.0)
         hi = np.exp(x)
         lo = np.ones(m) if self.lower else np.exp(-x)
-        s = 1.0 / self.scale
+        s = 1.0 / sc
+        VB, VA = V @ self.Tb, V @ self.Ta
         # B - d² lo A >= slack,  d² hi A - B >= slack; rows divided by d² A_est (and hi), so the
         # slack and the solver's tolerances are relative to the size of each side
-        Rlo = np.hstack([V * (s / self.d2)[:, None], -V * (lo * s)[:, None]])
-        Rhi = np.hstack([-V * (s / (self.d2 * hi))[:, None], V * s[:, None]])
-        G = _cheb_matrix(np.r_[self.grid, self.floor_pts], n)
-        # A and B at least `floor` times their mean over the circle at every grid point: a relative
-        # floor keeps poles and zeros off the axis (a near-axis pole makes a useless scaling)
+        Rlo = VB * (s / d2)[:, None] - VA * (lo * s)[:, None]
+        Rhi = -VB * (s / (d2 * hi))[:, None] + VA * s[:, None]
+        G = _cheb_matrix(np.r_[self.grid, self.cuts], n)
+        # A, B (and Q) at least `floor` times their mean over the circle at every grid point: a
+        # relative floor keeps poles and zeros off the axis (a near-axis pole makes a useless scaling)
+        # and gives the exact checks a margin, so that the cutting planes end
         Gf = G - self.floor * G.mean(axis=0)[None]
-        Z = np.zeros_like(G)
-        rows = np.vstack([Rlo, Rhi])
-        nv = 2 * (n + 1)
-        blocks = [np.hstack([-rows, np.ones((2 * m, 1))]),
-                  np.hstack([-np.vstack([np.hstack([Gf, Z]), np.hstack([Z, Gf])]),
-                             np.zeros((2 * G.shape[0], 1))])]
-        if self.cap_block is not None:
-            blocks.append(self.cap_block)
-        A_ub = np.vstack(blocks)
+        pos = [Gf @ self.Tb, Gf @ self.Ta]
+        if self.Tq is not None:
+            # Q ≥ μ cap² A on the grid: |W|² ≤ cap² (1 − μ P) keeps the fit a relative μ P below the
+            # cap away from the touching points, more than the rounding of the realised W, which then
+            # cannot push its peak elsewhere above its value at a touching point; and the relative
+            # floor, which keeps the exact check Q > 0 clear of the LP's tolerances
+            Gq = _cheb_matrix(np.r_[self.grid, self.cuts], self.nq - 1)
+            pos.append(Gq @ self.Tq - _SLACK_MIN * self.cap2 * (G @ self.Ta))
+            pos.append((Gq - self.floor * Gq.mean(axis=0)[None]) @ self.Tq)
+        pos = np.vstack(pos)
+        nz = self.Tb.shape[1]
+        A_ub = np.vstack([np.hstack([-np.vstack([Rlo, Rhi]), np.ones((2 * m, 1))]),
+                          np.hstack([-pos, np.zeros((pos.shape[0], 1))])])
         b_ub = np.zeros(A_ub.shape[0])
         # normalisation: the mean of A over the circle is 1
-        A_eq = np.r_[np.zeros(n + 1), G[:_N_GRID].mean(axis=0), 0.0][None]
-        cost = np.zeros(nv + 1)
+        A_eq = np.r_[_cheb_matrix(self.grid, n).mean(axis=0) @ self.Ta, 0.0][None]
+        cost = np.zeros(nz + 1)
         cost[-1] = -1.0
-        bounds = [(None, None)] * nv + [(None, 1.0)]
+        bounds = [(None, None)] * nz + [(None, 1.0)]
         res = sopt.linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=[1.0], bounds=bounds,
                            method="highs", options={"primal_feasibility_tolerance": 1e-10,
                                                     "dual_feasibility_tolerance": 1e-10})
         if res.status != 0 or res.x is None:
             return None
-        x = res.x
-        return float(x[-1]), x[:n + 1], x[n + 1:nv]
+        z = res.x[:-1]
+        return float(res.x[-1]), z
+
+    def cut(self, z) -> bool:
+        """Check the whole-circle constraints of an LP point exactly; add each failing point to the
+        grid.  True if all of them hold."""
+        polys = [self.Tb @ z, self.Ta @ z] + ([self.Tq @ z] if self.Tq is not None else [])
+        ok = True
+        for p in polys:
+            # half the grid's floor, exactly: roots keep their distance from the circle between grid
+            # points too (a near-circle pole or zero only makes W or 1/W stiff and its norm inaccurate);
+            # every failing local minimum becomes a cut, so that few rounds are needed
+            x, v = _critical_points(p)
+            bad = ~(v >= 0.5 * self.floor * p[0])
+            if np.any(bad):
+                self.cuts.extend(x[bad].tolist())
+                ok = False
+        return ok
+
+    def solve_exact(self, e: float, rounds: int = _CUT_ROUNDS):
+        """The LP at level ``e`` re-solved with cuts until its point satisfies the whole-circle
+        constraints exactly; ``(b, a)`` or None (infeasible, or no exact point within ``rounds``)."""
+        for _ in range(rounds):
+            out = self.solve(e)
+            if out is None or out[0] <= _SLACK_MIN:
+                return None
+            if self.cut(out[1]):
+                return self.coefficients(out[1])
+        return None
 
     def error_of(self, b, a) -> float:
         """Weighted log-Chebyshev error of the coefficient pair (inf if not positive on the data)."""
@@ -224,49 +328,57 @@ class _LP:
             return np.inf
         r = 0.5 * (np.log(B) - np.log(A)) - self.logd
         if self.lower:
+            # at a touching point |W| = cap ≥ γ_k holds by construction (B = cap² A there): its
+            # evaluated ratio only carries the rounding of P(c_k) Q(c_k) ≈ 0
+            r[self.touch] = np.maximum(0.5 * np.log(self.cap2 / self.d2[self.touch]), 0.0)
             if np.min(r) < 0:
                 return np.inf
             return float(np.max(r * self.w))
         return float(np.max(np.abs(r) * self.w))
 
 
-def _fit_order(c, logd, w, n, lower, tol, upper=None):
-    """Bisection on the error level for one order; returns (error, b, a)."""
+def _constant_fit(logd, w, lower, cap):
+    """The order-0 fit ``|W|² = b0`` (error, b, a); with a cap the constant stays below it."""
+    if lower:
+        g = float(logd.max())
+        return float(np.max((g - logd) * w)), np.array([np.exp(2 * g)]), np.array([1.0])
+    # weighted minimax constant: minimise max w_k |g - logd_k| (a 1-D convex problem)
+    g = _weighted_center(logd, w)
+    if cap is not None:
+        g = min(g, float(np.log(cap)))
+    return float(np.max(np.abs(g - logd) * w)), np.array([np.exp(2 * g)]), np.array([1.0])
+
+
+def _fit_order(c, logd, w, n, lower, tol, cap=None):
+    """Bisection on the error level for one order; returns (error, b, a).
+
+    Never fails: the constant (order-0) fit is feasible at its own error and is the starting upper
+    bracket, so if no level below it can be certified the constant is returned (zero-padded)."""
+    e0, b0, a0 = _constant_fit(logd, w, lower, cap)
     if n == 0:
-        if lower:
-            e = float(np.max((logd.max() - logd) * w))
-            return e, np.array([np.exp(2 * logd.max())]), np.array([1.0])
-        # weighted minimax constant: minimise max w_k |g - logd_k| (a 1-D convex problem)
-        g = _weighted_center(logd, w)
-        return float(np.max(np.abs(g - logd) * w)), np.array([np.exp(2 * g)]), np.array([1.0])
-    lp = _LP(c, logd, w, n, lower, upper)
-    e0, b0, a0 = _fit_order(c, logd, w, 0, lower, tol)
-    for _ in range(10):  # positivity repair rounds
-        # the order-0 fit is always feasible at its own error: the initial upper bracket
-        lo, hi = 0.0, e0
-        b_best, a_best = np.r_[b0, np.zeros(n)], np.r_[a0, np.zeros(n)]
-        while hi - lo > tol * max(1.0, hi) and hi > tol:
-            mid = 0.5 * (lo + hi)
-            out = lp.solve(mid)
-            if out is None or out[0] <= 0:
-                lo = mid
-                continue
-            # a strictly positive slack means every data ratio is strictly inside the band,
-            # so the point's own error (< mid) tightens the bracket beyond the midpoint
-            _, b, a = out
-            hi, b_best, a_best = min(lp.error_of(b, a), mid), b, a
-            lp.scale = np.maximum(lp.V @ a, 1e-6)
-        # exact positivity on the whole circle
-        bad = []
-        for p in (b_best, a_best):
-            m_, x = _poly_min(p)
-            if m_ <= 0.0:
-                bad.append(x)
-        if not bad:
-            return hi, b_best, a_best
-        lp.floor_pts.extend(bad)
-        lp.scale = np.ones(c.size)
-    raise RuntimeError(f"magfit: could not make the order-{n} fit positive on the whole frequency axis")
+        return e0, b0, a0
+    lp = _LP(c, logd, w, n, lower, cap)
+    best = (e0, np.r_[b0, np.zeros(n)], np.r_[a0, np.zeros(n)])
+    if not lp.feasible_at_cap:
+        return best
+    lo, hi = 0.0, e0
+    while hi - lo > tol * max(1.0, hi) and hi > tol:
+        mid = 0.5 * (lo + hi)
+        out = lp.solve_exact(mid)
+        if out is None:
+            lo = mid
+            continue
+        # a strictly positive slack means every data ratio is strictly inside the band,
+        # so the point's own error (< mid) tightens the bracket beyond the midpoint
+        b, a = out
+        err = lp.error_of(b, a)
+        if not np.isfinite(err):
+            lo = mid
+            continue
+        hi = min(err, mid)
+        best = (hi, b, a)
+        lp.scale = np.maximum(lp.V @ a, 1e-6)
+    return best
 
 
 def _weighted_center(y: np.ndarray, w: np.ndarray) -> float:
@@ -282,10 +394,10 @@ def _weighted_center(y: np.ndarray, w: np.ndarray) -> float:
 
 
 def _spectral_factor(p: np.ndarray) -> tuple[np.ndarray, float]:
-    """Monic ``q(z)`` (roots in |z| ≤ 1) and gain ``K`` with ``Σ p_k cos kθ = K |q(e^{jθ})|²``."""
+    """Roots ``r`` (in |z| ≤ 1) and gain ``K`` with ``Σ p_k cos kθ = K |Π_i (e^{jθ} − r_i)|²``."""
     n = p.size - 1
     if n == 0:
-        return np.array([1.0]), float(p[0])
+        return np.zeros(0, complex), float(p[0])
     # z^n R(z), R(z) = p0 + Σ p_k (z^k + z^-k)/2: palindromic, highest power first
     coef = np.r_[p[:0:-1] / 2, p[0], p[1:] / 2]
     roots = np.roots(coef)
@@ -295,14 +407,64 @@ def _spectral_factor(p: np.ndarray) -> tuple[np.ndarray, float]:
     R = npc.chebval(np.cos(th), p)
     Q = np.abs(np.polyval(q, np.exp(1j * th))) ** 2
     K = float(np.exp(np.mean(np.log(R / Q))))
-    return q, K
+    return roots, K
 
 
-def _build_W(b, a, dt, omega0) -> control.StateSpace:
-    qb, Kb = _spectral_factor(b)
-    qa, Ka = _spectral_factor(a)
+def _factors(roots: np.ndarray) -> list[np.ndarray]:
+    """Real first-order and complex-pair second-order factors of a real polynomial's roots."""
+    out, used = [], np.zeros(roots.size, bool)
+    for i, r in enumerate(roots):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(r.imag) <= 1e-12 * max(1.0, abs(r)):
+            out.append(np.array([r.real + 0j]))
+            continue
+        j = min((k for k in range(roots.size) if not used[k]), key=lambda k: abs(roots[k] - np.conj(r)),
+                default=None)
+        if j is None:
+            out.append(np.array([r]))
+            continue
+        used[j] = True
+        out.append(np.array([r, np.conj(r)]))
+    return out
+
+
+def _cancel_pairs(zeros, poles, theta, tol: float = _PAIR_TOL) -> tuple[np.ndarray, np.ndarray]:
+    """Remove pole–zero pairs (real with real, complex pair with complex pair) whose magnitude
+    factor ``Π |e^{jθ} − z| / |e^{jθ} − p|`` varies by less than ``tol`` (log, peak to peak) over
+    the data angles ``theta``: such a pair shapes ``|W|`` only away from the data, where a fit has
+    no reason to put dynamics (typically a near-cancelling pair against the circle, left where the
+    LP's positivity floors were active).  Closest pairs first; returns ``(zeros, poles)``."""
+    x = np.exp(1j * np.asarray(theta, float))
+    zf, pf = _factors(np.asarray(zeros, complex)), _factors(np.asarray(poles, complex))
+    while True:
+        best = None
+        for i, fz in enumerate(zf):
+            for j, fp in enumerate(pf):
+                if fz.size != fp.size:
+                    continue
+                lf = (np.sum(np.log(np.abs(x[:, None] - fz[None])), axis=1)
+                      - np.sum(np.log(np.abs(x[:, None] - fp[None])), axis=1))
+                spread = float(np.ptp(lf))
+                if spread <= tol and (best is None or spread < best[0]):
+                    best = (spread, i, j)
+        if best is None:
+            break
+        del zf[best[1]], pf[best[2]]
+    cat = lambda fs: np.concatenate(fs) if fs else np.zeros(0, complex)
+    return cat(zf), cat(pf)
+
+
+def _build_W(b, a, dt, omega0, cancel_theta=None) -> control.StateSpace:
+    """``W`` from the squared-magnitude coefficients; with ``cancel_theta`` (the data angles)
+    pole–zero pairs that do not shape ``|W|`` on the data are removed first (:func:`_cancel_pairs`)."""
+    zb, Kb = _spectral_factor(b)
+    za, Ka = _spectral_factor(a)
+    if cancel_theta is not None:
+        zb, za = _cancel_pairs(zb, za, cancel_theta)
     g = np.sqrt(Kb / Ka)
-    sys_d = control.ss(control.tf(g * qb, qa, dt if dt > 0 else 1.0))
+    sys_d = control.ss(control.tf(g * np.real(np.poly(zb)), np.real(np.poly(za)), dt if dt > 0 else 1.0))
     if dt > 0:
         return sys_d
     return bilinear_to_continuous(sys_d, alpha=omega0)
@@ -319,7 +481,7 @@ def fit_error(W, omega, mag, weights=None) -> tuple[float, float, np.ndarray]:
     return float(lr.max()), float((lr * w).max()), ratio
 
 
-def _certify(W, omega, mag, w, lower, claimed) -> tuple[Certificate, tuple]:
+def _certify(W, omega, mag, w, lower, claimed, upper=None) -> tuple[Certificate, tuple]:
     A, B, C, D = ss_data(W)
     disc = bool(W.dt) and W.dt > 0
     p = poles(W)
@@ -340,6 +502,10 @@ def _certify(W, omega, mag, w, lower, claimed) -> tuple[Certificate, tuple]:
     if lower:
         checks.append(Check("overbound", bool(ratio.min() >= 1.0), float(ratio.min()), 1.0,
                             "min |W|/gamma over the data"))
+    if upper is not None:
+        peak = float(hinfnorm(W)[0]) if pm > 0 else np.inf
+        checks.append(Check("cap", bool(peak <= upper * (1 + CAP_RTOL)), peak, upper * (1 + CAP_RTOL),
+                            "‖W‖∞ over the whole axis (AB13DD) ≤ upper (1 + 1e-9)"))
     return Certificate(tuple(checks)), (e, ew, ratio)
 
 
@@ -364,14 +530,20 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     angle) — the fit does not see beyond the data, and a root at 100× the last frequency or more only
     makes ``W``, ``W⁻¹`` stiff (a D-scale's inverse then puts a pole at 7e4 rad/s into a K-step);
     its factor changes ``|W|`` on the data by ``≲ (ω_max/max_root)²``.  The reported error is the
-    final ``W``'s.  ``upper``: a hard cap ``|W| ≤ upper`` imposed at the data and on a uniform
-    grid of the whole frequency axis (8192 points in the mapped angle), e.g. to keep an overbound
-    below the static bound ``sup γ``; between grid points ``|W|`` may exceed it by rounding-level
-    amounts (re-check with an H∞ norm).  With ``lower_bound`` it must exceed ``max(mag)``.
+    final ``W``'s.  ``upper``: a hard cap ``|W| ≤ upper`` on the *whole* frequency axis, imposed
+    exactly (grid plus cutting planes at the exact minimum of ``upper² A − B``) and certified by an
+    H∞ norm (AB13DD) to ``upper (1 + 1e-9)``, e.g. to keep an overbound below the static bound
+    ``sup γ``.  With ``lower_bound`` it must be ``≥ max(mag)``; it may equal it (the overbound then
+    touches the cap at the data's peak, where it has its maximum).
 
-    Returns :class:`MagFit`.  Raises ``ValueError`` on non-positive, NaN or infinite magnitudes,
-    NaN / negative / unsorted ``omega``, frequencies beyond Nyquist, or a bad order; raises
-    ``RuntimeError`` if the positivity repair fails.
+    The data are divided by the centre of their log range before the LPs and the fit multiplied back,
+    so the result is invariant to scaling ``mag`` (and ``upper``) by any positive factor.
+
+    Returns :class:`MagFit` (``order``: the McMillan degree of ``W``, at most the one requested: a fit
+    that cannot improve on a lower order comes back as that order).  Never fails for valid data: the
+    constant fit is the fallback of every order.  Raises ``ValueError`` on non-positive, NaN or
+    infinite magnitudes, a bad ``omega`` (:func:`synthesis.lti.validate_omega`: NaN, negative,
+    unsorted, beyond Nyquist), a bad order, or a bad ``upper``.
     """
     t0 = time.perf_counter()
     omega, mag, w = _check_data(omega, mag, float(dt), weights)
@@ -383,14 +555,19 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
         upper = float(upper)
         if not (np.isfinite(upper) and upper > 0):
             raise ValueError(f"upper must be a positive number, got {upper}")
-        if upper <= float(mag.max()) * (1 if not lower_bound else 1 + 1e-9):
-            raise ValueError(f"upper = {upper:.6g} must exceed the largest magnitude {mag.max():.6g}")
+        if lower_bound and upper < float(mag.max()):
+            raise ValueError(f"upper = {upper:.6g} must be at least the largest magnitude {mag.max():.6g} "
+                             "(an overbound cannot stay below it)")
     theta, om0 = _theta(omega, float(dt), omega0)
-    c, logd = np.cos(theta), np.log(mag)
+    # scale invariance: the LPs see data centred at 1 in log scale (their tolerances are absolute)
+    logd = np.log(mag)
+    ref = float(np.exp(0.5 * (logd.max() + logd.min())))
+    c, logd_n = np.cos(theta), logd - np.log(ref)
+    cap_n = None if upper is None else upper / ref
     orders = [int(order)] if order is not None else list(range(int(max_order) + 1))
     fits = []
     for n in orders:
-        fits.append((n,) + _fit_order(c, logd, w, n, lower_bound, tol, upper))
+        fits.append((n,) + _fit_order(c, logd_n, w, n, lower_bound, tol, cap_n))
         if order is None and target is not None and fits[-1][1] <= target:
             break
     errs = tuple(f[1] for f in fits)
@@ -403,12 +580,22 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     else:
         pick = 0
     n, e_lp, b, a = fits[pick]
-    W = _build_W(b, a, float(dt), om0)
-    if max_root is not None and dt == 0:
-        W = _clip_roots(W, float(max_root))
-    W = _recentre(W, omega, mag, w, lower_bound)
-    cert, (e, ew, ratio) = _certify(W, omega, mag, w, lower_bound, e_lp)
-    return MagFit(W=W, order=n, error=e, weighted_error=ew, max_ratio=float(ratio.max()),
+
+    def realise(cancel):
+        W = _build_W(b * ref ** 2, a, float(dt), om0, theta if cancel else None)
+        if max_root is not None and dt == 0:
+            W = _clip_roots(W, float(max_root))
+        W = _recentre(W, omega, mag, w, lower_bound, upper)
+        return (W,) + _certify(W, omega, mag, w, lower_bound, e_lp + (_PAIR_TOL if cancel else 0.0), upper)
+
+    W, cert, (e, ew, ratio) = realise(False)
+    if lower_bound:
+        # an overbound's order is what the user pays for downstream (states of the D-K plant):
+        # pairs that do not shape it on the data go, if the result is still certified
+        W1, cert1, out1 = realise(True)
+        if W1.nstates < W.nstates and cert1.passed:
+            W, cert, (e, ew, ratio) = W1, cert1, out1
+    return MagFit(W=W, order=int(W.nstates), error=e, weighted_error=ew, max_ratio=float(ratio.max()),
                   min_ratio=float(ratio.min()), mean_ratio=float(ratio.mean()),
                   errors_by_order=errs, lower_bound=lower_bound, method="logcheb",
                   certificate=cert, seconds=time.perf_counter() - t0)
@@ -435,12 +622,15 @@ def _clip_roots(W, r_max: float) -> control.StateSpace:
     return control.ss(tf)
 
 
-def _recentre(W, omega, mag, w, lower):
-    """Best constant gain correction (exact in the log-Chebyshev sense; makes overbounds exact)."""
+def _recentre(W, omega, mag, w, lower, upper=None):
+    """Best constant gain correction (exact in the log-Chebyshev sense; makes overbounds exact).
+    A two-sided fit under a cap is not raised above it."""
     ratio = np.abs(freqresp(W, omega)[:, 0, 0]) / mag
     lr = np.log(ratio)
     # the overbound gets a 1e-10 relative margin so that rounding never puts it below the data
     g = -lr.min() + 1e-10 if lower else -_weighted_center(lr, w)
+    if upper is not None and not lower and W.nstates and is_stable(W):
+        g = min(g, float(np.log(upper / hinfnorm(W)[0])))
     A, B, C, D = ss_data(W)
     return control.ss(A, B, C * np.exp(g), D * np.exp(g), W.dt)
 

@@ -10,6 +10,7 @@ import pytest
 
 from synthesis.lti import freqresp
 from synthesis.magfit import fit_error, magfit, overbound_fit, sb10yd_fit
+from synthesis.norms import hinfnorm
 
 s = control.tf("s")
 
@@ -109,7 +110,8 @@ def test_weights_trade_error_between_points():
     (np.array([1.0, 3, 2, 4, 5]), np.ones(5), "increasing"),
     (np.array([np.nan, 1, 2, 3, 4]), np.ones(5), "omega"),
     (np.logspace(-1, 1, 5), np.ones(4), "points"),
-    (np.array([-1.0, 1, 2, 3, 4]), np.ones(5), "non-negative"),
+    (np.array([-1.0, 1, 2, 3, 4]), np.ones(5), "negative frequencies"),
+    (np.logspace(-1, 1, 5) + 0j, np.ones(5), "complex"),
 ])
 def test_bad_input(omega, mag, match):
     with pytest.raises(ValueError, match=match):
@@ -124,19 +126,39 @@ def test_bad_order():
         sb10yd_fit(omega, np.ones(5), 9)
 
 
-def test_upper_cap_keeps_an_overbound_below_the_static_bound():
+@pytest.mark.parametrize("cap_factor", [1.0, 1 + 1e-6, 1.2])
+def test_upper_cap_keeps_an_overbound_below_the_static_bound(cap_factor):
     # a peaked bound: an uncapped low-order overbound bulges above its own maximum
     om = np.logspace(-1, 2, 120)
     g = 0.2 + 0.8 / (1 + ((om - 10.0) / 1.5) ** 2)
-    cap = g.max() * (1 + 1e-6)
+    assert hinfnorm(overbound_fit(om, g, 2).W)[0] > 1.01 * g.max()
+    cap = g.max() * cap_factor
     fit = overbound_fit(om, g, 2, upper=cap)
-    assert fit.certificate.passed and fit.min_ratio >= 1.0
-    from synthesis.norms import hinfnorm
-    assert hinfnorm(fit.W)[0] <= cap * (1 + 1e-6)
-    with pytest.raises(ValueError, match="must exceed the largest magnitude"):
-        overbound_fit(om, g, 2, upper=g.max())
+    assert fit.certificate.passed, str(fit.certificate)
+    assert np.all(_mag(fit.W, om) >= g)                       # independent re-evaluation
+    assert hinfnorm(fit.W)[0] <= cap * (1 + 1e-9)              # AB13DD, the whole axis
+    # the cap costs tightness only where it binds: still far tighter than the constant
+    assert fit.max_ratio < 0.5 * overbound_fit(om, g, 0).max_ratio
+
+
+def test_upper_cap_errors():
+    om = np.logspace(-1, 2, 30)
+    g = 0.2 + 0.8 / (1 + ((om - 10.0) / 1.5) ** 2)
+    with pytest.raises(ValueError, match="at least the largest magnitude"):
+        overbound_fit(om, g, 2, upper=g.max() * (1 - 1e-6))
     with pytest.raises(ValueError, match="upper must be a positive"):
         magfit(om, g, 2, upper=-1.0)
+
+
+@pytest.mark.parametrize("scale", [1e6, 1e-9])
+def test_scale_invariance(scale):
+    # the LPs see the data normalised: a scaled problem gives the scaled answer
+    om = np.logspace(-2, 2, 50)
+    d = _mag(W3, om)
+    ref, big = magfit(om, d, 3), magfit(om, scale * d, 3)
+    assert big.certificate.passed and big.order == 3
+    assert big.error == pytest.approx(ref.error, abs=1e-7)
+    np.testing.assert_allclose(_mag(big.W, om), scale * _mag(ref.W, om), rtol=1e-6)
 
 
 def test_max_root_moves_far_roots_onto_the_circle():

@@ -1,24 +1,48 @@
-"""Dynamic overbounds W_γ of γ(ω) (Oomen eq. (30)) through synthesis.magfit."""
+"""Dynamic overbounds W_γ of γ(ω) (Oomen eq. (30)) through synthesis.magfit: the bound on the data,
+the cap ‖W_γ‖∞ ≤ sup γ (P_dyn ⊆ P_sta), the order selection, scale invariance and bad input."""
 
 import numpy as np
 import pytest
 
 from synthesis.lti import freqresp, is_stable
+from synthesis.norms import hinfnorm
 from uncertainty.overbound import overbound
 
 OM = np.logspace(-1, 2, 40)
+DT = 4e-4   # the wafer stage's sample time (2.5 kHz)
 
 
 def _gamma():
     return 0.1 * np.abs((1j * OM + 1) / (1j * OM / 20 + 1)) * (1 + 0.3 * np.sin(3 * np.log(OM)))
 
 
+def _ragged(seed=0):
+    """Validation-like data: a smooth shape between 2 and 500 Hz, log-normal scatter (12 %), and one
+    line at 200 Hz half as high again as the rest, like the resonance peak of the wafer stage's γ(ω)."""
+    f = np.unique(np.round(np.geomspace(2, 500, 80)))
+    rng = np.random.default_rng(seed)
+    base = 0.16 + 0.10 / np.sqrt(1 + (f / 5) ** 2) + 0.12 * np.exp(-0.5 * (np.log(f / 210) / 0.25) ** 2)
+    g = base * np.exp(0.12 * rng.standard_normal(f.size))
+    g[np.argmin(abs(f - 200))] = 1.5 * g.max()
+    return 2 * np.pi * f, g
+
+
+def _mag(W, om):
+    return np.abs(freqresp(W, om)[:, 0, 0])
+
+
+@pytest.fixture(scope="module")
+def ragged_auto():
+    om, g = _ragged()
+    return om, g, overbound(om, g, dt=DT)
+
+
 @pytest.mark.parametrize("order", [0, 1, 2, 4])
 def test_never_below_gamma_and_tightness_reported(order):
     g = _gamma()
-    ob = overbound(OM, g, order)
+    ob = overbound(OM, g, order, cap=np.inf)
     assert ob.certificate.passed, str(ob.certificate)
-    mag = np.abs(freqresp(ob.W, OM)[:, 0, 0])
+    mag = _mag(ob.W, OM)
     assert np.all(mag >= g)                                  # independent re-evaluation
     assert ob.order <= order
     assert is_stable(ob.W) or ob.W.nstates == 0
@@ -35,15 +59,64 @@ def test_never_below_gamma_and_tightness_reported(order):
 
 def test_exact_first_order_data_is_fitted_tightly():
     g = 0.1 * np.abs((1j * OM + 1) / (1j * OM / 20 + 1))
-    ob = overbound(OM, g, 1)
+    ob = overbound(OM, g, 1, cap=np.inf)
     assert ob.max_ratio < 1.01
+
+
+@pytest.mark.parametrize("order", [2, 3, 4, 5, 6])
+def test_capped_fits_on_ragged_data_with_a_narrow_peak(order):
+    om, g = _ragged()
+    cap = g.max()
+    ob = overbound(om, g, order, dt=DT)          # default cap: sup γ, so that P_dyn ⊆ P_sta
+    assert ob.cap == cap
+    assert ob.certificate.passed, str(ob.certificate)
+    assert 1 <= ob.order <= order
+    assert np.all(_mag(ob.W, om) >= g)                       # on the data, re-evaluated
+    assert hinfnorm(ob.W)[0] <= cap * (1 + 1e-9)             # the whole axis, AB13DD
+    # the constant sup γ is 2.5 times the data on average; a dynamic bound follows them
+    assert ob.static_mean_ratio > 2.4
+    assert ob.mean_ratio < 0.65 * ob.static_mean_ratio
+    if order == 4:
+        assert ob.mean_ratio <= 1.5
+
+
+def test_automatic_order_is_certified_and_explained(ragged_auto):
+    om, g, ob = ragged_auto
+    assert ob.certificate.passed
+    assert [c.requested for c in ob.candidates] == list(range(7))
+    assert all(c.certified for c in ob.candidates)
+    assert f"order {ob.order}" in ob.reason
+    # the rule: lowest order whose larger relative excess (mean or max ratio over the best) is within
+    # 5 % of the smallest excess of all candidates
+    best_mean = min(c.mean_ratio for c in ob.candidates)
+    best_max = min(c.max_ratio for c in ob.candidates)
+    excess = [max(c.mean_ratio / best_mean, c.max_ratio / best_max) for c in ob.candidates]
+    chosen = next(c for c in ob.candidates if c.order == ob.order)
+    assert max(chosen.mean_ratio / best_mean, chosen.max_ratio / best_max) <= min(excess) * 1.05
+    assert all(e > min(excess) * 1.05 for c, e in zip(ob.candidates, excess) if c.order < ob.order)
+    assert ob.order >= 2 and ob.mean_ratio <= 1.5
+
+
+@pytest.mark.parametrize("scale", [1e6, 1e-9])
+def test_scale_invariance(ragged_auto, scale):
+    # first-order data: exact at order 1 whatever the units of γ
+    g1 = 0.1 * np.abs((1j * OM + 1) / (1j * OM / 20 + 1))
+    assert overbound(OM, scale * g1, 1, cap=np.inf).max_ratio < 1.01
+    # ragged data: the same fit, in the units of γ (so the same order is chosen)
+    om, g, ob = ragged_auto
+    ref = next(c for c in ob.candidates if c.requested == 3)
+    obs = overbound(om, scale * g, 3, dt=DT)
+    assert obs.certificate.passed and obs.order == ref.order
+    assert obs.mean_ratio == pytest.approx(ref.mean_ratio, rel=1e-6)
+    assert obs.max_ratio == pytest.approx(ref.max_ratio, rel=1e-6)
+    assert obs.peak == pytest.approx(scale * ref.peak, rel=1e-9)
 
 
 def test_zero_entries_are_floored_and_bound_still_holds():
     g = _gamma()
     g[3] = 0.0
     ob = overbound(OM, g, 2)
-    assert np.all(np.abs(freqresp(ob.W, OM)[:, 0, 0]) >= g)
+    assert np.all(_mag(ob.W, OM) >= g)
 
 
 def test_bad_input():
@@ -56,3 +129,11 @@ def test_bad_input():
         overbound(OM[:-1], g)
     with pytest.raises(ValueError, match="zero everywhere"):
         overbound(OM, 0 * g)
+    with pytest.raises(ValueError, match="complex"):
+        overbound(OM, g + 1e-3j)
+    with pytest.raises(ValueError, match="cap"):
+        overbound(OM, g, 2, cap=0.99 * g.max())
+    with pytest.raises(ValueError, match="order"):
+        overbound(OM, g, 1.5)
+    with pytest.raises(ValueError, match="increasing"):
+        overbound(OM[::-1], g)

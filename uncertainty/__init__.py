@@ -6,7 +6,7 @@ worst-case performance is computed by skewed μ.
 """
 
 from .envelopes import Envelope, envelopes, plot_envelopes
-from .overbound import Overbound, overbound
+from .overbound import Overbound, OverboundCandidate, overbound
 from .performance import WorstCasePerformance, closed_loop_matrix, stable_interpolant, worst_case_performance
 from .sets import (KINDS, DualYoulaSet, ModelSet, additive_set, coprime_factor_set, dual_youla_set,
                    input_multiplicative_set, lft_response, output_multiplicative_set, rcr_set, require_stabilising)
@@ -16,7 +16,7 @@ __all__ = [
     "ModelSet", "KINDS", "additive_set", "input_multiplicative_set", "output_multiplicative_set",
     "coprime_factor_set", "dual_youla_set", "DualYoulaSet", "rcr_set", "lft_response", "require_stabilising",
     "validation_bound", "ValidationBound", "DataSetBound", "closed_loop_affine_maps",
-    "overbound", "Overbound",
+    "overbound", "Overbound", "OverboundCandidate",
     "worst_case_performance", "WorstCasePerformance", "closed_loop_matrix", "stable_interpolant",
     "envelopes", "Envelope", "plot_envelopes",
 ]
