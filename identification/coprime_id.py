@@ -27,15 +27,17 @@ import control
 import numpy as np
 import scipy.linalg as sla
 
-from synthesis.certificate import Certificate, Check
-from synthesis.coprime import coinner_lcf_gains
-from synthesis.lti import as_ss, balance, common_dt, four_block, freqresp, frequency_points, is_stable, \
-    ss_data, stability_margin
+from synthesis.certificate import Certificate, Check, rounding_tolerance
+from synthesis.coprime import coinner_lcf_gains, inner_rcf_gains, transpose_ss
+from synthesis.lti import (as_ss, balance, common_dt, four_block, freqresp, frequency_points, is_stable,
+                           response_condition, ss_data, stability_margin)
 
-from .fit import MFDParametrisation, IterationRecord, _Problem, _degrees, criteria, mfd_iterations
+from .fit import (IterationRecord, MFDParametrisation, MFDProblem, column_degrees, criteria, fixed_poles_of,
+                  mfd_iterations)
 from .frd import FRD, as_frd
 
-__all__ = ["CoprimeIDResult", "coprime_factor_id", "coinner_factors_of_experiment"]
+__all__ = ["CoprimeIDResult", "coprime_factor_id", "coinner_factors_of_experiment", "experiment_row",
+           "coinner_defect"]
 
 
 @dataclass(frozen=True)
@@ -67,7 +69,7 @@ class CoprimeIDResult:
     certificate: Certificate
     theta: np.ndarray = field(repr=False, default=None)
     parametrisation: MFDParametrisation | None = field(repr=False, default=None)
-    problem: _Problem | None = field(repr=False, default=None)
+    problem: MFDProblem | None = field(repr=False, default=None)
 
 
 def _split_weight(Wt, ny, nu, name, labels):
@@ -109,6 +111,28 @@ def coinner_factors_of_experiment(C_exp, V2, V1):
     Riccati equation) if ``[C_exp V2, V1]`` is not detectable or loses row rank on the boundary.
     """
     C = as_ss(C_exp, "C_exp")
+    G = experiment_row(C, V2, V1)
+    A, B, Cg, Dg = ss_data(G)
+    dt = G.dt or 0
+    nu, ny = C.noutputs, C.ninputs
+    Ac, Bc, Cc, Dc = ss_data(C)
+    nc = Ac.shape[0]
+    L, Zl = coinner_lcf_gains(G)
+    Ao = A + L @ Cg
+    De = control.ss(Ao, L, Zl @ Cg, Zl, dt)
+    Ne = control.ss(Ao, B + L @ Dg, Zl @ Cg, Zl @ Dg, dt)
+    Bx = np.zeros((A.shape[0], ny + nu))
+    Bx[:nc, :ny] = Bc
+    Dx = np.hstack([Dc, np.eye(nu)])
+    X = control.ss(Ao, Bx + L @ Dx, Zl @ Cg, Zl @ Dx, dt)
+    return De, Ne, X
+
+
+def experiment_row(C_exp, V2, V1) -> control.StateSpace:
+    """``[C_exp V2, V1]`` (``nu × (ny+nu)``) on the states ``(x_C, x_V2, x_V1)``: the system whose
+    co-inner LCF is ``{Ñ_e, D_e}`` (eq. (18)).  Raises ``ValueError`` for mixed sample times or a
+    ``V1`` that is not biproper (continuous time)."""
+    C = as_ss(C_exp, "C_exp")
     V2 = as_ss(V2, "V2")
     V1 = as_ss(V1, "V1")
     dt = common_dt(C, V2, V1, names=("C_exp", "V2", "V1"))
@@ -128,16 +152,61 @@ def coinner_factors_of_experiment(C_exp, V2, V1):
     B[nc + n2:, ny:] = B1
     Cg = np.hstack([Cc, Dc @ C2, C1])
     Dg = np.hstack([Dc @ D2, D1])
-    G = control.ss(A, B, Cg, Dg, dt)
-    L, Zl = coinner_lcf_gains(G)
-    Ao = A + L @ Cg
-    De = control.ss(Ao, L, Zl @ Cg, Zl, dt)
-    Ne = control.ss(Ao, B + L @ Dg, Zl @ Cg, Zl @ Dg, dt)
-    Bx = np.zeros((A.shape[0], ny + nu))
-    Bx[:nc, :ny] = Bc
-    Dx = np.hstack([Dc, np.eye(nu)])
-    X = control.ss(Ao, Bx + L @ Dx, Zl @ Cg, Zl @ Dx, dt)
-    return De, Ne, X
+    return control.ss(A, B, Cg, Dg, dt)
+
+
+def coinner_defect(G, Ne, omega) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """How co-inner the computed ``Ñ_e`` can be, from the Riccati solution behind it.
+
+    ``Ñ_e^T`` is the inner factor ``N = (A_F, B Z, C_F, D Z)`` of ``H = G^T`` with the Riccati
+    solution ``X`` (:func:`synthesis.coprime.inner_rcf_gains`).  For *any* symmetric ``X``, on the
+    boundary (``Φ = (λI − A_F)^{-1}``), exactly
+
+        N^* N − I = T + S Φ B Z + (S Φ B Z)^* + Zᵀ Bᵀ Φ^* Δ Φ B Z
+
+    with the residuals of the equations that define ``X``, ``F`` and ``Z``: ``Δ`` of the Lyapunov
+    equation of ``(A_F, C_F)`` (discrete ``A_Fᵀ X A_F − X + C_Fᵀ C_F``, continuous
+    ``A_Fᵀ X + X A_F + C_Fᵀ C_F``), ``S = Zᵀ(Bᵀ X A_F + Dᵀ C_F)`` (continuous ``Zᵀ(Bᵀ X + Dᵀ C_F)``),
+    ``T = Zᵀ(Dᵀ D + Bᵀ X B) Z − I`` (continuous ``Zᵀ Dᵀ D Z − I``).  So the defect of ``Ñ_e Ñ_e^* = I``
+    on the grid is predicted by the computed residuals; what the evaluation of ``Ñ_e`` adds is
+    rounding (:func:`synthesis.certificate.rounding_tolerance` with
+    :func:`synthesis.lti.response_condition`).
+
+    Returns ``(predicted, evaluation, rho, rho_tol)``: the predicted defect per frequency (largest
+    entry modulus), the evaluation's rounding per frequency, the relative residual ``rho`` of the
+    Riccati solution, and the rounding it may have: ``X = U₂ U₁^{-1}`` from an orthonormal basis
+    ``[U₁; U₂]`` of the stable invariant subspace, and ``cond(U₁) = (1 + ‖X‖²)^{1/2} ≤ 1 + ‖X‖``, so
+    ``rho_tol = rounding_tolerance(1, 1 + ‖X‖, n)``.
+    """
+    H = transpose_ss(G)
+    F, Z, Xr = inner_rcf_gains(H)
+    A, B, C, D = ss_data(H)
+    AF, CF = A + B @ F, C + D @ F
+    n, m = B.shape
+    nrm = lambda M_: float(np.linalg.norm(M_, 2)) if M_.size else 0.0
+    if G.dt:
+        Delta = AF.T @ Xr @ AF - Xr + CF.T @ CF
+        S = Z.T @ (B.T @ Xr @ AF + D.T @ CF)
+        T = Z.T @ (D.T @ D + B.T @ Xr @ B) @ Z - np.eye(m)
+        size = nrm(AF.T @ Xr @ AF) + nrm(Xr) + nrm(CF.T @ CF)
+    else:
+        Delta = AF.T @ Xr + Xr @ AF + CF.T @ CF
+        S = Z.T @ (B.T @ Xr + D.T @ CF)
+        T = Z.T @ D.T @ D @ Z - np.eye(m)
+        size = 2 * nrm(AF.T @ Xr) + nrm(CF.T @ CF)
+    lam = frequency_points(omega, float(G.dt or 0))
+    if n:
+        PBZ = np.linalg.solve(lam[:, None, None] * np.eye(n) - AF[None],
+                              np.broadcast_to((B @ Z).astype(complex), (lam.size, n, m)))
+        SP = S[None] @ PBZ
+        pred = T[None] + SP + np.conj(np.swapaxes(SP, 1, 2)) + np.conj(np.swapaxes(PBZ, 1, 2)) @ Delta[None] @ PBZ
+    else:
+        pred = np.broadcast_to(T, (lam.size, m, m))
+    cn = freqresp(Ne, omega)
+    evaluation = rounding_tolerance(2 * np.linalg.norm(cn, ord=2, axis=(1, 2)) ** 2,
+                                    response_condition(Ne, omega), max(n, 1))
+    rho = nrm(Delta) / max(size, 1e-300)
+    return np.max(np.abs(pred), axis=(1, 2)), evaluation, rho, float(rounding_tolerance(1.0, 1 + nrm(Xr), max(n, 1)))
 
 
 def rcr_factors(P, X, ny, nu):
@@ -163,6 +232,24 @@ def rcr_factors(P, X, ny, nu):
     return control.ss(Ai, Bi, Cout[:ny], Dout[:ny], dt), control.ss(Ai, Bi, Cout[ny:], Dout[ny:], dt)
 
 
+def _sv(X: np.ndarray) -> np.ndarray:
+    """Largest singular value per frequency of an (n_freq, p, m) array."""
+    return np.linalg.norm(X, ord=2, axis=(1, 2))
+
+
+def _maxabs(X: np.ndarray) -> np.ndarray:
+    """Largest entry modulus per frequency."""
+    return np.max(np.abs(X), axis=(1, 2))
+
+
+def _grid_check(name: str, dev: np.ndarray, tol: np.ndarray, omega: np.ndarray, what: str = "") -> Check:
+    """``dev ≤ tol`` at every frequency; the value and bound shown are those of the worst frequency."""
+    k = int(np.argmax(dev / np.maximum(tol, 1e-300)))
+    return Check(name, bool(np.all(dev <= tol)), float(dev[k]), float(tol[k]),
+                 (what + "; " if what else "") + f"worst at {omega[k]:.4g} rad/s, tolerance from the "
+                 "rounding of the computation (rounding_tolerance)")
+
+
 def _block_diag_stack(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``diag(A_k, B_k)`` for every frequency k at once: (n_freq, p, q), (n_freq, r, t) → (n_freq, p+r, q+t)."""
     nf, p, q = A.shape
@@ -173,7 +260,7 @@ def _block_diag_stack(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def coprime_factor_id(frd, C_exp, W=None, V=None, order: int | None = None, *, method: str = "lawson",
                       degrees=None, strictly_proper: bool = False, max_iter: int = 100, sk_iter: int = 30,
-                      tol: float = 1e-8) -> CoprimeIDResult:
+                      tol: float = 1e-8, fixed_poles=None) -> CoprimeIDResult:
     """Identify ``P̂ = B A^{-1}`` minimising ``‖W(T(P_o, C_exp) − T(P̂, C_exp))V‖`` (Oomen eq. (17)).
 
     ``frd``: the closed-loop estimate ``T̂(P_o, C_exp)`` (``(n_freq, ny+nu, ny+nu)``, e.g.
@@ -182,6 +269,11 @@ def coprime_factor_id(frd, C_exp, W=None, V=None, order: int | None = None, *, m
     ``V``: ``(W_y, W_u)`` / ``(V2, V1)`` pairs or full block-diagonal systems (default ``I``);
     ``V1`` biproper.  ``order``: McMillan degree of ``P̂`` (or ``degrees`` per MFD column).
     ``method``: ``"lawson"`` (the paper's σ̄ criterion; default), ``"sk"`` or ``"iv"``.
+    ``fixed_poles``: known poles of every input channel of ``P̂`` (z-plane for discrete data), e.g.
+    ``[1, 1]`` for rigid-body double integrators; ``P̂ = N (f Ā)^{-1}`` with only ``N``, ``Ā`` fitted,
+    exactly as in :func:`identification.fit.fit_frd` (``order`` counts the ``nu × len(fixed_poles)``
+    fixed poles) — the factors of eq. (22) are built from that ``P̂`` unchanged, ``f`` cancelling
+    from ``[N̂; D̂] = [B; A] Γ^{-1}``.
 
     Raises ``ValueError`` for mismatched shapes or sample times, NaN/inf data, too few lines for the
     parameters, an order the data cannot support, a non-block-diagonal weight, or a ``C_exp`` that
@@ -219,12 +311,13 @@ def coprime_factor_id(frd, C_exp, W=None, V=None, order: int | None = None, *, m
     New = freqresp(Ne, omega)
     Xw = freqresp(X, omega)
     Ho = That @ Vw @ np.conj(np.swapaxes(New, 1, 2))            # eq. (21)
-    degs = _degrees(order, degrees, nu)
     scale = float(omega.max()) if dt == 0 else 1.0
     x = frequency_points(omega, dt) / (scale if dt == 0 else 1.0)
-    prob = _Problem(x, Ho, np.eye(ny + nu), Xw, Ww, np.ones((omega.size, ny + nu, nu)), ny, nu)
+    fixed = fixed_poles_of(fixed_poles, x, dt, scale, "coprime_factor_id")
+    degs = column_degrees(order, degrees, nu, 0 if fixed is None else nu * fixed.degree)
+    prob = MFDProblem(x, Ho, np.eye(ny + nu), Xw, Ww, np.ones((omega.size, ny + nu, nu)), ny, nu)
     theta, par, history, G = mfd_iterations(prob, degs, strictly_proper, dt, scale, method, max_iter, tol,
-                                            sk_iter, what="coprime_factor_id")
+                                            sk_iter, what="coprime_factor_id", fixed=fixed)
     P_hat, _ = balance(par.realise(theta))
     cl = four_block(P_hat, C)
     if not is_stable(cl):
@@ -235,33 +328,47 @@ def coprime_factor_id(frd, C_exp, W=None, V=None, order: int | None = None, *, m
     Pw = freqresp(P_hat, omega)
     # Factor criterion (20) from P̂'s response: [N̂; D̂] = [P̂; I](X_1 P̂ + X_2)^{-1} on the grid.
     PI = np.concatenate([Pw, np.broadcast_to(np.eye(nu), (omega.size, nu, nu))], axis=1)
-    NDw = PI @ np.linalg.inv(Xw @ PI)
+    Mx = Xw @ PI
+    NDw = PI @ np.linalg.inv(Mx)
     Ef = Ww @ (Ho - NDw)
     c2, cfac = criteria(Ef)
-    fac_dev = float(np.max(np.abs(np.concatenate([Nw, Dw], axis=1) - NDw)) / max(np.abs(NDw).max(), 1e-300))
     Tm = freqresp(cl, omega)
-    wscale = float(np.max(np.linalg.norm(Ww @ That @ Vw, ord=2, axis=(1, 2))))
-    c17 = float(np.max(np.linalg.norm(Ww @ (That - Tm) @ Vw, ord=2, axis=(1, 2))))
-    ident = float(np.max(np.abs(Nw @ np.linalg.inv(Dw) - Pw)) / max(np.abs(Pw).max(), 1e-300))
+    wscale = float(np.max(_sv(Ww @ That @ Vw)))
+    c17 = float(np.max(_sv(Ww @ (That - Tm) @ Vw)))
     Gv = par.G_values(theta)
     BAinv = Gv[:, :ny] @ np.linalg.inv(Gv[:, ny:])
-    ident_ba = float(np.max(np.abs(BAinv - Pw)) / max(np.abs(Pw).max(), 1e-300))
     cn = freqresp(Ne, omega)
-    coinner = float(np.max(np.abs(cn @ np.conj(np.swapaxes(cn, 1, 2)) - np.eye(nu))))
+    # Every identity below is exact in exact arithmetic; each is checked against the rounding its
+    # computation can produce (synthesis.certificate.rounding_tolerance): per frequency, the condition
+    # numbers κ of the realisations' responses and cond() of the matrices inverted on the way.
+    kP, kN, kD, kX, kcl = (response_condition(S_, omega) for S_ in (P_hat, Nh, Dh, X, cl))
+    n_max = max(S_.nstates for S_ in (P_hat, Nh, Dh, X, Ne, cl))
+    cD, cM, cA = np.linalg.cond(Dw), np.linalg.cond(Mx), np.linalg.cond(Gv[:, ny:])
+    k_fac = (1 + cM) * kP + cM * kX                  # [P; I](X_1 P + X_2)^{-1} from P's response
+    pred_defect, eval_round, rho, rho_tol = coinner_defect(experiment_row(C, V2, V1), Ne, omega)
     checks = (
         Check("C_exp stabilises P̂ (closed-loop poles)", True, stability_margin(cl), 0.0),
         Check("factors N̂, D̂ stable", is_stable(Nh) and is_stable(Dh),
               min(stability_margin(Nh), stability_margin(Dh)), 0.0),
-        Check("P̂ = N̂ D̂^{-1} on the grid", ident <= 1e-8, ident, 1e-8, "relative"),
-        Check("state-space factors match [P̂; I](X_1 P̂ + X_2)^{-1}", fac_dev <= 1e-8, fac_dev, 1e-8, "relative"),
-        Check("P̂ = B A^{-1} on the grid", ident_ba <= 1e-6, ident_ba, 1e-6, "relative, MFD values vs state space"),
-        Check("Ñ_e co-inner on the grid", coinner <= 1e-9, coinner, 1e-9, "max |Ñ_e Ñ_e^* − I|"),
-        Check("four-block criterion ≥ factor criterion", c17 >= cfac * (1 - 1e-6) - 1e-12 * wscale, c17, cfac,
+        _grid_check("P̂ = N̂ D̂^{-1} on the grid", _maxabs(Nw @ np.linalg.inv(Dw) - Pw),
+                    rounding_tolerance(_sv(Pw), kN + cD * kD + kP, n_max), omega),
+        _grid_check("state-space factors match [P̂; I](X_1 P̂ + X_2)^{-1}",
+                    _maxabs(np.concatenate([Nw, Dw], axis=1) - NDw),
+                    rounding_tolerance(_sv(NDw), np.maximum(kN, kD) + k_fac, n_max), omega),
+        _grid_check("P̂ = B A^{-1} on the grid", _maxabs(BAinv - Pw), rounding_tolerance(_sv(Pw), kP + cA, n_max),
+                    omega, "MFD values vs state space"),
+        Check("Riccati equation of Ñ_e solved to rounding", rho <= rho_tol, rho, rho_tol,
+              "relative residual of the Lyapunov identity of the inner factor ≤ rounding_tolerance(1, 1 + ‖X‖, n)"),
+        _grid_check("Ñ_e co-inner on the grid", _maxabs(cn @ np.conj(np.swapaxes(cn, 1, 2)) - np.eye(nu)),
+                    10 * pred_defect + eval_round, omega,
+                    "|Ñ_e Ñ_e^* − I| ≤ 10 × the defect the Riccati residuals predict + evaluation rounding"),
+        Check("four-block criterion ≥ factor criterion",
+              c17 >= cfac - float(rounding_tolerance(wscale, np.max(kcl + k_fac), n_max)), c17, cfac,
               "eq. (17) on the data equals eq. (20) when T̂ has closed-loop structure, else exceeds it"),
     )
     nd = FRD(omega, Ho, dt)
     return CoprimeIDResult(model=P_hat, N=Nh, D=Dh, De=De, Ne=Ne, factors_data=nd, criterion=c17,
-                           criterion_factors=cfac, criterion_2=c2, order=sum(degs), degrees=degs,
+                           criterion_factors=cfac, criterion_2=c2, order=par.order, degrees=degs,
                            method=method, history=history, seconds=time.perf_counter() - t_start,
                            certificate=Certificate(checks), theta=theta, parametrisation=par,
                            problem=prob)

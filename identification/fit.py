@@ -40,13 +40,13 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from synthesis.certificate import Certificate, Check
-from synthesis.lti import balance, freqresp, frequency_points, stability_margin
+from synthesis.certificate import Certificate, Check, rounding_tolerance
+from synthesis.lti import balance, freqresp, frequency_points, response_condition, stability_margin
 
 from .frd import FRD, as_frd
 
-__all__ = ["IterationRecord", "MFDParametrisation", "FitResult", "OrderScan", "fit_frd", "order_scan",
-           "criteria"]
+__all__ = ["IterationRecord", "MFDParametrisation", "FixedPoles", "fixed_poles_of", "FitResult", "OrderScan", "fit_frd",
+           "order_scan", "criteria"]
 
 _METHODS = ("sk", "iv", "lawson")
 
@@ -96,14 +96,105 @@ def _arnoldi(x: np.ndarray, w: np.ndarray, deg: int) -> tuple[np.ndarray, np.nda
 
 
 @dataclass(frozen=True)
+class FixedPoles:
+    """Known poles shared by every column of a right MFD: ``A = f Ā`` with the monic real
+    polynomial ``f(x) = Π_s f_s(x)`` (in the basis variable ``x``: ``z``, or ``s/σ`` in continuous
+    time), factored into real sections ``f_s`` of degree 1 (a real pole) or 2 (a complex pair).
+
+    ``sections``: coefficients of each ``f_s``, highest first; ``points``: the basis points ``x_i``
+    and ``values``: ``f(x_i)``, shape (n_freq,).  Built by :func:`fixed_poles_of`.
+    """
+
+    sections: tuple[np.ndarray, ...]
+    points: np.ndarray
+    values: np.ndarray
+
+    @property
+    def degree(self) -> int:
+        return int(sum(len(c) - 1 for c in self.sections))
+
+    def newton_basis(self, x: np.ndarray) -> np.ndarray:
+        """``ψ_{s,e}(x) = x^e Π_{i<s} f_i(x)`` (e < deg f_s), the ``deg f`` polynomials of degree
+        ``< deg f`` that the chain realisation of ``R(x)/f(x)`` produces, values (len(x), deg f)."""
+        out, prod = [], np.ones_like(x)
+        for c in self.sections:
+            for e in range(len(c) - 1):
+                out.append(prod * x ** e)
+            prod = prod * np.polyval(c, x)
+        return np.stack(out, axis=1)
+
+    def chain(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, B)`` of ``m`` copies (one per input) of the chain realising ``1/f``: section ``s``
+        turns ``w_{s+1}`` into ``w_s = w_{s+1}/f_s`` (``w_{S+1} = u``), its states are
+        ``x^e w_s``, so a real pole sits on the diagonal of the block upper-triangular ``A`` exactly.
+        State order per input: the basis order of :meth:`newton_basis`."""
+        d = self.degree
+        Ac = np.zeros((d, d))
+        offs = np.cumsum([0] + [len(c) - 1 for c in self.sections])
+        for s_, c in enumerate(self.sections):
+            i, k = offs[s_], len(c) - 1
+            if k == 1:
+                Ac[i, i] = -c[1]                       # x w = p w + w_next
+            else:
+                Ac[i, i + 1] = 1.0                     # x (w) = (x w)
+                Ac[i + 1, i] = -c[2]                   # x (x w) = w_next − c1 x w − c0 w
+                Ac[i + 1, i + 1] = -c[1]
+            if s_ + 1 < len(self.sections):
+                Ac[i + k - 1, offs[s_ + 1]] = 1.0      # w_next = first state of the next section
+        Bc = np.zeros((d, 1))
+        Bc[offs[-2] + len(self.sections[-1]) - 2, 0] = 1.0   # the last section is driven by u
+        return np.kron(np.eye(m), Ac), np.kron(np.eye(m), Bc)
+
+
+def fixed_poles_of(poles, x: np.ndarray, dt: float, scale: float, what: str = "fit_frd") -> FixedPoles | None:
+    """:class:`FixedPoles` from poles in the s-plane (``dt = 0``, divided by ``scale`` = σ into the
+    basis variable) or the z-plane, evaluated on the basis points ``x``; ``None`` for no poles.
+    Raises ``ValueError`` for non-finite poles, complex poles without their conjugate, or a pole on
+    a data point."""
+    if poles is None:
+        return None
+    pl = np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()
+    if pl.size == 0:
+        return None
+    if not np.all(np.isfinite(pl)):
+        raise ValueError(f"{what}: fixed_poles must be finite, got {pl}")
+    pl = pl / (scale if dt == 0 else 1.0)
+    sections, used = [], np.zeros(pl.size, bool)
+    for i, r in enumerate(pl):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(r.imag) <= 1e-12 * max(1.0, abs(r)):
+            sections.append(np.array([1.0, -r.real]))
+            continue
+        cand = [k for k in range(pl.size) if not used[k] and abs(pl[k] - np.conj(r)) <= 1e-9 * max(1.0, abs(r))]
+        if not cand:
+            raise ValueError(f"{what}: fixed pole {r * (scale if dt == 0 else 1.0):.6g} has no complex "
+                             "conjugate among fixed_poles (a real model needs both)")
+        used[cand[0]] = True
+        sections.append(np.array([1.0, -2 * r.real, abs(r) ** 2]))
+    vals = np.prod([np.polyval(c, x) for c in sections], axis=0)
+    if np.min(np.abs(vals)) <= 1e-12 * max(1.0, np.max(np.abs(vals))):
+        raise ValueError(f"{what}: a fixed pole lies on the data's frequency grid (f(x) = 0 there); "
+                         "remove that frequency or the pole")
+    return FixedPoles(tuple(sections), np.asarray(x), vals)
+
+
+@dataclass(frozen=True)
 class MFDParametrisation:
     """The parameter layout of ``G = [B; A]`` (``(p+m) x m``) in per-column orthonormal bases.
 
-    ``theta[t]`` multiplies ``φ^{(col_t)}_{k_t}`` in entry ``(row_t, col_t)``; rows ``< p`` are
-    ``B``, rows ``>= p`` are ``A``.  The entry ``A[j, j]`` carries ``φ^{(j)}_{ν_j}`` with the fixed
-    coefficient 1 (the normalisation).  ``Q[j]`` holds the basis values on the data points and
+    ``theta[t]`` multiplies the basis function of parameter ``t`` in entry ``(row_t, col_t)``; rows
+    ``< p`` are ``B``, rows ``>= p`` are ``A``.  The entry ``A[j, j]`` carries ``φ^{(j)}_{ν_j}`` with the
+    fixed coefficient 1 (the normalisation).  ``Q[j]`` holds the basis values on the data points and
     ``H[j]`` the recurrence; ``scale`` is ``σ`` (continuous) or 1 (discrete); ``transpose`` marks a
     left MFD fitted on transposed data.
+
+    With ``fixed`` poles (:class:`FixedPoles`, degree ``d``) the MFD is ``P̂ = N (f Ā)^{-1}``: ``A`` is
+    the free ``Ā`` (layout and basis as above, degrees ``ν_j``) and ``B`` stands for ``N/f``, with
+    ``N`` of column degree ``ν_j + d`` in its own orthonormal basis ``QN[j]`` (weighted by
+    ``1/|f|²``, so that ``φ/f`` is orthonormal); then ``S G (L G)^{-1}`` needs no change, the scalar
+    ``f`` cancelling from both factors.  The McMillan degree is ``Σ ν_j + m d``.
     """
 
     p: int
@@ -118,34 +209,123 @@ class MFDParametrisation:
     cols: np.ndarray
     ks: np.ndarray
     transpose: bool = False
+    fixed: FixedPoles | None = None
+    QN: tuple[np.ndarray, ...] | None = None
 
     @property
     def n_par(self) -> int:
         return int(self.rows.size)
 
     @property
+    def n_fixed(self) -> int:
+        """Number of fixed poles of the model (``m`` copies of each fixed pole)."""
+        return 0 if self.fixed is None else self.m * self.fixed.degree
+
+    @property
     def order(self) -> int:
-        return int(sum(self.degrees))
+        return int(sum(self.degrees)) + self.n_fixed
+
+    def basis_columns(self) -> np.ndarray:
+        """The basis function of every parameter on the data points, ``(n_freq, n_par)``."""
+        QB = self.Q if self.fixed is None else tuple(q / self.fixed.values[:, None] for q in self.QN)
+        return np.stack([(QB if r < self.p else self.Q)[c][:, k]
+                         for r, c, k in zip(self.rows, self.cols, self.ks)], axis=1)
 
     def G_values(self, theta: np.ndarray) -> np.ndarray:
-        """``[B; A]`` on the data points, ``(n_freq, p+m, m)``."""
+        """``[B; A]`` on the data points, ``(n_freq, p+m, m)`` (``B`` is ``N/f`` with fixed poles, so
+        ``B A^{-1}`` is the model's response in every case)."""
         nf = self.Q[0].shape[0]
         G = np.zeros((nf, self.p + self.m, self.m), complex)
         for j, nu in enumerate(self.degrees):
             G[:, self.p + j, j] += self.Q[j][:, nu]
-        for t in range(self.n_par):
-            G[:, self.rows[t], self.cols[t]] += theta[t] * self.Q[self.cols[t]][:, self.ks[t]]
+        np.add.at(G, (slice(None), self.rows, self.cols), self.basis_columns() * theta[None, :])
         return G
 
     def realise(self, theta: np.ndarray) -> control.StateSpace:
-        """State-space realisation of ``B A^{-1}`` directly in the orthonormal basis.
+        """State-space realisation of the MFD (continuous: ``x = s/σ`` undone; left form transposed).
+
+        Without fixed poles: :meth:`_comrade` (``B A^{-1}`` directly in the orthonormal basis).
+        With them, ``N (f Ā)^{-1} = B Ā^{-1} + R(x)/f(x)`` with ``B`` of column degree ``ν_j`` and
+        ``R`` a polynomial matrix of degree ``< d``: the numerator is split as ``N = B f + R Ā``
+        (one small least-squares problem per output row on the data points, exact up to rounding),
+        ``B Ā^{-1}`` is realised as without fixed poles, and ``R/f`` as ``m`` chains
+        (:meth:`FixedPoles.chain`) in parallel — so the fixed poles are eigenvalues of their own
+        diagonal block of the state matrix, as given.
+        """
+        if self.fixed is None:
+            A, B, C, D = self._comrade(theta, self.rows, self.cols, self.ks)
+        else:
+            rows_f, cols_f, ks_f = _layout(self.p, self.m, self.degrees, self.strictly_proper)
+            theta_f, Rc = self._split_numerator(theta, rows_f, cols_f, ks_f)
+            A1, B1, C1, D = self._comrade(theta_f, rows_f, cols_f, ks_f)
+            A2, B2 = self.fixed.chain(self.m)
+            A = np.block([[A1, np.zeros((A1.shape[0], A2.shape[0]))], [np.zeros((A2.shape[0], A1.shape[0])), A2]])
+            B, C = np.vstack([B1, B2]), np.hstack([C1, Rc])
+        if self.dt == 0:
+            A, B = self.scale * A, self.scale * B
+        if self.transpose:
+            A, B, C, D = A.T, C.T, B.T, D.T
+        return control.ss(A, B, C, D, self.dt)
+
+    def _split_numerator(self, theta, rows_f, cols_f, ks_f):
+        """``N = B f + R Ā`` on the data points: ``B`` in the free layout (``theta_f`` for its rows,
+        ``A``'s parameters copied) and ``R`` as the chains' output matrix (p, m d).  Raises
+        ``ValueError`` if the split is not exact (a fixed pole cancels against the free part)."""
+        p, m, d = self.p, self.m, self.fixed.degree
+        nf = self.Q[0].shape[0]
+        N = np.zeros((nf, p, m), complex)
+        Ab = np.zeros((nf, m, m), complex)
+        for j, nu in enumerate(self.degrees):
+            Ab[:, j, j] += self.Q[j][:, nu]
+        for t, (r, c, k) in enumerate(zip(self.rows, self.cols, self.ks)):
+            if r < p:
+                N[:, r, c] += theta[t] * self.QN[c][:, k]
+            else:
+                Ab[:, r - p, c] += theta[t] * self.Q[c][:, k]
+        f = self.fixed.values
+        psi = self.fixed.newton_basis(self.fixed.points)
+        bsel = [(c, k) for r, c, k in zip(rows_f, cols_f, ks_f) if r == 0]   # B params of one row
+        theta_f = np.zeros(rows_f.size)
+        Rc = np.zeros((p, m * d))
+        for r in range(p):
+            # unknowns: B[r, c] on φ^{(c)}_k (bsel), R[r, l] on ψ (l = 0..m−1)
+            cols_ = []
+            for c, k in bsel:
+                col = np.zeros((nf, m), complex)
+                col[:, c] = self.Q[c][:, k] * f
+                cols_.append(col)
+            for l in range(m):
+                for q in range(d):
+                    cols_.append(psi[:, q, None] * Ab[:, l, :])
+            X = np.stack([c_.ravel() for c_ in cols_], axis=1)
+            y = N[:, r, :].ravel()
+            Xr = np.vstack([X.real, X.imag])
+            yr = np.r_[y.real, y.imag]
+            cn = np.linalg.norm(Xr, axis=0)
+            sol = np.linalg.lstsq(Xr / cn, yr, rcond=None)[0] / cn
+            res = np.linalg.norm(Xr @ sol - yr) / max(np.linalg.norm(yr), 1e-300)
+            if not res <= 1e-8:
+                raise ValueError("fixed poles: the numerator cannot be split exactly (relative residual "
+                                 f"{res:.2e}); a fixed pole is (nearly) a pole of the free part too")
+            nb = len(bsel)
+            it = iter(sol[:nb])
+            for t in np.flatnonzero(rows_f == r):
+                theta_f[t] = next(it)
+            Rc[r] = sol[nb:]
+        # A's parameters: same layout in both
+        a_f = np.flatnonzero(rows_f >= p)
+        a_t = np.flatnonzero(self.rows >= p)
+        theta_f[a_f] = theta[a_t]
+        return theta_f, Rc
+
+    def _comrade(self, theta, rows, cols, ks):
+        """``(A, B, C, D)`` of ``B A^{-1}`` directly in the orthonormal basis (in ``x``).
 
         With ``ψ_j = [φ_0..φ_{ν_j-1}]^T`` the recurrence gives ``x ψ_j = H_j^T ψ_j + h_j φ_{ν_j} e_last``;
         writing ``A = Γ Λ + Ā S``, ``B = B̄ S + B_ν Λ`` (``S = blockdiag ψ_j``, ``Λ = diag φ_{ν_j}``,
         ``Γ`` the unit upper-triangular highest-degree coefficients) yields ``(xI − F) S = E Γ^{-1} A``
         with ``F = F_0 − E Γ^{-1} Ā``, hence
-        ``B A^{-1} = (B̄ − B_ν Γ^{-1} Ā)(xI − F)^{-1} E Γ^{-1} + B_ν Γ^{-1}``; finally ``x = s/σ``
-        is undone.
+        ``B A^{-1} = (B̄ − B_ν Γ^{-1} Ā)(xI − F)^{-1} E Γ^{-1} + B_ν Γ^{-1}``.
         """
         p, m, degs = self.p, self.m, self.degrees
         n = sum(degs)
@@ -162,8 +342,8 @@ class MFDParametrisation:
             F0[offs[j]:offs[j + 1], offs[j]:offs[j + 1]] = Hj[:nu, :nu].T
             E[offs[j + 1] - 1, j] = Hj[nu, nu - 1]
         Gh = np.eye(m)   # highest column-degree coefficients of A (unit upper triangular)
-        for t in range(self.n_par):
-            r, j, k = int(self.rows[t]), int(self.cols[t]), int(self.ks[t])
+        for t in range(rows.size):
+            r, j, k = int(rows[t]), int(cols[t]), int(ks[t])
             if r < p:
                 if k == degs[j]:
                     Blead[r, j] += theta[t]
@@ -179,18 +359,15 @@ class MFDParametrisation:
         B = E @ Ghi
         C = Bbar - Blead @ Ghi @ Abar
         D = Blead @ Ghi
-        if self.dt == 0:
-            A, B = self.scale * A, self.scale * B
-        if self.transpose:
-            A, B, C, D = A.T, C.T, B.T, D.T
-        sys = control.ss(A, B, C, D, self.dt)
-        return sys
+        return A, B, C, D
 
 
-def _layout(p: int, m: int, degrees, strictly_proper: bool):
+def _layout(p: int, m: int, degrees, strictly_proper: bool, extra: int = 0):
+    """Parameter layout: ``B`` (rows < p) of column degree ``ν_j + extra`` (``extra`` = degree of
+    the fixed poles' polynomial), ``A`` in column Popov form of degrees ``ν_j``."""
     rows, cols, ks = [], [], []
     for j, nu in enumerate(degrees):
-        nb = nu if strictly_proper else nu + 1
+        nb = nu + extra if strictly_proper else nu + extra + 1
         for r in range(p):
             for k in range(nb):
                 rows.append(r); cols.append(j); ks.append(k)
@@ -206,7 +383,7 @@ def _layout(p: int, m: int, degrees, strictly_proper: bool):
 
 
 @dataclass(frozen=True)
-class _Problem:
+class MFDProblem:
     """``E_i = we_i ⊙ (WL_i (H_i − S G_i (L_i G_i)^{-1}))`` for ``G = [B; A]`` (see module doc)."""
 
     x: np.ndarray            # (nf,) basis points
@@ -236,18 +413,19 @@ def criteria(E: np.ndarray) -> tuple[float, float]:
     return c2, cinf
 
 
-def _regressor(prob: _Problem, par_Q, rows, cols, ks, degrees, M, Hmod, lam):
+def _regressor(prob: MFDProblem, par: MFDParametrisation, M, Hmod, lam):
     """SK regressor ``Φ`` (real, stacked Re/Im) and offset ``e0`` with ``E ≈ Φ θ + e0``."""
+    rows, cols = par.rows, par.cols
     Hx = prob.H if Hmod is None else Hmod
     SL = np.einsum("fqm,fmk->fqk", Hx, prob.L) - prob.S[None]
     K = SL if prob.WL is None else prob.WL @ SL                      # (nf, r, p+m)
-    phi = np.stack([par_Q[c][:, k] for c, k in zip(cols, ks)], axis=1)  # (nf, T)
+    phi = par.basis_columns()                                        # (nf, T)
     Kc = K[:, :, rows]                                               # (nf, r, T)
     Mr = M[:, cols, :]                                               # (nf, T, m)
     X = Kc[:, :, None, :] * np.swapaxes(Mr, 1, 2)[:, None, :, :] * phi[:, None, None, :]
     e0 = np.zeros(K.shape[:2] + (prob.m,), complex)
-    for j, nu in enumerate(degrees):
-        e0 += K[:, :, prob.p + j, None] * par_Q[j][:, nu, None, None] * M[:, j, None, :]
+    for j, nu in enumerate(par.degrees):
+        e0 += K[:, :, prob.p + j, None] * par.Q[j][:, nu, None, None] * M[:, j, None, :]
     wt = prob.we * np.sqrt(lam)[:, None, None]
     X = X * wt[..., None]
     e0 = e0 * wt
@@ -305,7 +483,7 @@ def _solve_iv(Phi, Zm, y, what):
     return th, cond
 
 
-def _basis_weights(prob: _Problem, M: np.ndarray, lam: np.ndarray) -> list[np.ndarray]:
+def _basis_weights(prob: MFDProblem, M: np.ndarray, lam: np.ndarray) -> list[np.ndarray]:
     """Per-column inner-product weights ``μ_ij = λ_i mean(we_i²) ‖M_i[j, :]‖²`` (SK weight)."""
     base = lam * np.mean(prob.we ** 2, axis=(1, 2))
     if prob.WL is not None:
@@ -317,16 +495,21 @@ def _basis_weights(prob: _Problem, M: np.ndarray, lam: np.ndarray) -> list[np.nd
     return out
 
 
-def mfd_iterations(prob: _Problem, degrees, strictly_proper: bool, dt: float, scale: float, method: str,
-                   max_iter: int, tol: float, sk_iter: int, what: str = "fit_frd"):
-    """Run SK (+ IV or Lawson); return ``(theta, parametrisation, history, G_values)``."""
+def mfd_iterations(prob: MFDProblem, degrees, strictly_proper: bool, dt: float, scale: float, method: str,
+                   max_iter: int, tol: float, sk_iter: int, what: str = "fit_frd",
+                   fixed: FixedPoles | None = None):
+    """Run SK (+ IV or Lawson); return ``(theta, parametrisation, history, G_values)``.
+
+    ``fixed``: known poles of every column (:class:`FixedPoles`); ``degrees`` are then the free
+    column degrees ``ν_j`` (see :class:`MFDParametrisation`)."""
     degrees = tuple(int(v) for v in degrees)
-    rows, cols, ks = _layout(prob.p, prob.m, degrees, strictly_proper)
+    d = 0 if fixed is None else fixed.degree
+    rows, cols, ks = _layout(prob.p, prob.m, degrees, strictly_proper, d)
     nf = prob.x.size
     n_eq = 2 * nf * prob.we.shape[1] * prob.m
     if rows.size > n_eq:
         raise ValueError(f"{what}: fewer data than parameters: {nf} lines give {n_eq} real equations "
-                         f"for {rows.size} parameters (order {sum(degrees)})")
+                         f"for {rows.size} parameters (order {sum(degrees) + prob.m * d})")
     M = np.broadcast_to(np.eye(prob.m, dtype=complex), (nf, prob.m, prob.m)).copy()
     lam = np.full(nf, 1.0 / nf)
     history: list[IterationRecord] = []
@@ -341,13 +524,19 @@ def mfd_iterations(prob: _Problem, degrees, strictly_proper: bool, dt: float, sc
     for stage, n_it in stages:
         for it in range(n_it):
             t0 = time.perf_counter()
-            Qs, Hs = zip(*[_arnoldi(prob.x, w, nu) for w, nu in zip(_basis_weights(prob, M, lam), degrees)])
+            bw = _basis_weights(prob, M, lam)
+            Qs, Hs = zip(*[_arnoldi(prob.x, w, nu) for w, nu in zip(bw, degrees)])
+            QN = None
+            if fixed is not None:
+                # the numerator's basis φ/f orthonormal for the same weight: its own Arnoldi with 1/|f|²
+                f2 = np.abs(fixed.values) ** 2
+                QN = tuple(_arnoldi(prob.x, w / f2 / np.max(w / f2), nu + d)[0] for w, nu in zip(bw, degrees))
             par = MFDParametrisation(prob.p, prob.m, degrees, strictly_proper, dt, scale, tuple(Qs),
-                                     tuple(Hs), rows, cols, ks)
+                                     tuple(Hs), rows, cols, ks, fixed=fixed, QN=QN)
             try:
-                Phi, y = _regressor(prob, Qs, rows, cols, ks, degrees, M, None, lam)
+                Phi, y = _regressor(prob, par, M, None, lam)
                 if stage == "iv" and Hhat is not None:
-                    Zm, _ = _regressor(prob, Qs, rows, cols, ks, degrees, M, Hhat, lam)
+                    Zm, _ = _regressor(prob, par, M, Hhat, lam)
                     theta, cond = _solve_iv(Phi, Zm, y, what)
                 else:
                     theta, cond = _solve_ls(Phi, y, what)
@@ -418,7 +607,7 @@ class FitResult:
     stabilised: bool = False
     frd: FRD | None = field(default=None, repr=False)
     weight: np.ndarray | None = field(default=None, repr=False)
-    problem: _Problem | None = field(default=None, repr=False)
+    problem: MFDProblem | None = field(default=None, repr=False)
 
     @property
     def iterations(self) -> int:
@@ -442,35 +631,50 @@ def _elementwise_weight(weight, nf, p, m, what="weight") -> np.ndarray:
     return np.array(w)
 
 
-def _degrees(order, degrees, m):
+def column_degrees(order, degrees, m, n_fixed: int = 0):
+    """Free MFD column degrees ``ν_j``: given, or ``order − n_fixed`` split as evenly as possible
+    over the ``m`` columns (``order``: McMillan degree of the model, ``n_fixed`` fixed poles included)."""
     if degrees is not None:
         degs = tuple(int(d) for d in degrees)
         if len(degs) != m or any(d < 0 for d in degs):
             raise ValueError(f"degrees must be {m} non-negative integers (one per MFD column), got {degrees}")
-        if order is not None and sum(degs) != order:
-            raise ValueError(f"degrees {degs} sum to {sum(degs)}, not order {order}")
-        if sum(degs) == 0:
+        if order is not None and sum(degs) + n_fixed != order:
+            raise ValueError(f"degrees {degs} sum to {sum(degs)}" + (f" plus {n_fixed} fixed poles" if n_fixed else "")
+                             + f", not order {order}")
+        if sum(degs) + n_fixed == 0:
             raise ValueError("degrees are all zero: a static model needs no fit")
         return degs
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
         raise ValueError(f"order must be a positive integer (McMillan degree), got {order!r}")
-    base, extra = divmod(int(order), m)
+    if order < n_fixed:
+        raise ValueError(f"order {order} is below the number of fixed poles of the model ({n_fixed}: "
+                         f"each fixed pole is a pole of each of the {m} MFD columns)")
+    base, extra = divmod(int(order) - n_fixed, m)
     return tuple(base + (1 if j < extra else 0) for j in range(m))
 
 
-def _certify(model, frd_data, omega, dt, we, Hhat_values, transpose, stable_required, c_iter):
+def _certify(model, frd_data, omega, dt, we, Hhat_values, transpose, stable_required, c_iter, mfd_cond):
+    """The fit's claims re-evaluated from the state-space model.  The realisation must reproduce the
+    MFD values ``B A^{-1}`` it was built from up to the rounding of both computations
+    (:func:`synthesis.certificate.rounding_tolerance` with the response's condition number and
+    ``cond(A(x_i))`` of the MFD's inverse, per frequency); the criterion then agrees to the same
+    tolerance propagated through the weights."""
     G = freqresp(model, omega)
     E = we * (frd_data - G)
     c2, cinf = criteria(E)
-    scale_data = float(np.sqrt(np.sum(np.abs(we * frd_data) ** 2)))
     Hm = np.swapaxes(Hhat_values, 1, 2) if transpose else Hhat_values
-    dev = float(np.max(np.abs(G - Hm)) / max(np.max(np.abs(frd_data)), 1e-300))
+    dev = np.max(np.abs(G - Hm), axis=(1, 2))
+    tol = rounding_tolerance(np.linalg.norm(Hm, ord=2, axis=(1, 2)),
+                             response_condition(model, omega) + mfd_cond, max(model.nstates, 1))
+    k = int(np.argmax(dev / np.maximum(tol, 1e-300)))
+    # |‖E_ss‖ − ‖E_mfd‖| ≤ ‖we ⊙ (G − Hm)‖_F, bounded entrywise by the per-frequency tolerance
+    tol_c = float(np.sqrt(np.sum((we * tol[:, None, None]) ** 2)))
     checks = [
-        Check("realisation matches MFD on the grid", dev <= 1e-6, dev, 1e-6,
-              "max |freqresp(model) − B A^{-1}| / max |data|"),
-        Check("criterion re-evaluated from state space", bool(np.isfinite(c2)) and
-              abs(c2 - c_iter) <= 1e-6 * c_iter + 1e-9 * scale_data,
-              c2, c_iter, "sqrt(Σ‖E‖_F²) from freqresp vs. from the MFD values (tol 1e-6 rel + 1e-9 ‖w⊙H‖)"),
+        Check("realisation matches MFD on the grid", bool(np.all(dev <= tol)), float(dev[k]), float(tol[k]),
+              f"max |freqresp(model) − B A^{{-1}}| per frequency (worst at {omega[k]:.4g} rad/s) ≤ the "
+              "rounding of the two computations (rounding_tolerance)"),
+        Check("criterion re-evaluated from state space", bool(np.isfinite(c2)) and abs(c2 - c_iter) <= tol_c,
+              c2, c_iter, "sqrt(Σ‖E‖_F²) from freqresp vs. from the MFD values, within the propagated tolerance"),
         Check("finite model", bool(np.all(np.isfinite(model.A)) and np.all(np.isfinite(model.C))), 0, 0),
     ]
     if stable_required:
@@ -512,7 +716,7 @@ def _stabilise(model, frd_data, omega, dt, we, strictly_proper):
 
 def fit_frd(frd, order: int | None = None, method: str = "sk", *, degrees=None, form: str = "right",
             strictly_proper: bool = False, weight=None, max_iter: int = 50, sk_iter: int = 30,
-            tol: float = 1e-8, stable: bool = False) -> FitResult:
+            tol: float = 1e-8, stable: bool = False, fixed_poles=None) -> FitResult:
     """Fit a state-space model of McMillan degree ``order`` to frequency-response data.
 
     ``frd``: :class:`identification.frd.FRD` (or ``control.FrequencyResponseData``), shape
@@ -523,9 +727,20 @@ def fit_frd(frd, order: int | None = None, method: str = "sk", *, degrees=None, 
     elementwise weight ``w`` of ``E = w ⊙ (H − P̂)`` (e.g. ``1/std``).  ``stable=True`` reflects
     unstable poles into the stability region and refits ``C, D`` (then certified stable).
 
+    ``fixed_poles``: known poles (s-plane for continuous data, z-plane for discrete; complex ones
+    with their conjugates), e.g. ``[1, 1]`` for the double integrator of a discrete rigid body.
+    Each is a pole of every MFD column — of every input channel in the right form, of every output
+    in the left form — so the model has ``m × len(fixed_poles)`` fixed poles, counted in ``order``;
+    the MFD is ``N (f Ā)^{-1}`` with ``f(x) = Π (x − p_k)`` and only ``N`` and ``Ā`` are fitted
+    (:class:`MFDParametrisation`), and the realisation keeps the fixed poles in their own block
+    of the state matrix (real ones exactly, complex pairs to rounding).  ``degrees`` are then the
+    free column degrees of ``Ā``.
+
     Raises ``ValueError`` for an unknown method/form, a bad order/degrees, a wrong weight shape,
-    fewer real equations than parameters, or a regressor the data cannot determine (rank
-    deficient: e.g. more order than the data supports).
+    fewer real equations than parameters, a regressor the data cannot determine (rank deficient:
+    e.g. more order than the data supports), bad fixed poles (non-finite, without conjugate, on the
+    data grid, more than ``order`` allows), or ``stable=True`` together with fixed poles (the
+    reflection would move them).
     """
     t_start = time.perf_counter()
     frd = as_frd(frd)
@@ -543,20 +758,25 @@ def fit_frd(frd, order: int | None = None, method: str = "sk", *, degrees=None, 
     Hd = np.swapaxes(frd.data, 1, 2) if transpose else frd.data
     we = np.swapaxes(we0, 1, 2) if transpose else we0
     p, m = Hd.shape[1:]
-    degs = _degrees(order, degrees, m)
     dt = frd.dt
     scale = float(frd.omega.max()) if dt == 0 else 1.0
     if dt == 0 and scale <= 0:
         raise ValueError("fit_frd: continuous-time data needs at least one positive frequency")
     x = frequency_points(frd.omega, dt) / (scale if dt == 0 else 1.0)
+    fixed = fixed_poles_of(fixed_poles, x, dt, scale)
+    if fixed is not None and stable:
+        raise ValueError("fit_frd: stable=True cannot be combined with fixed_poles (reflecting the "
+                         "unstable poles would move the fixed ones)")
+    degs = column_degrees(order, degrees, m, 0 if fixed is None else m * fixed.degree)
     S = np.hstack([np.eye(p), np.zeros((p, m))])
     L = np.broadcast_to(np.hstack([np.zeros((m, p)), np.eye(m)]), (nf, m, p + m))
-    prob = _Problem(x, Hd, S, L, None, we, p, m)
+    prob = MFDProblem(x, Hd, S, L, None, we, p, m)
     theta, par, history, G = mfd_iterations(prob, degs, strictly_proper, dt, scale, method, max_iter,
-                                            tol, sk_iter)
+                                            tol, sk_iter, fixed=fixed)
     par = MFDParametrisation(**{**par.__dict__, "transpose": transpose})
     model_raw = par.realise(theta)
     Hhat = prob.model(G)
+    mfd_cond = np.linalg.cond(prob.L @ G)
     c_iter = criteria(prob.error(Hhat))[0]
     model, _ = balance(model_raw)
     stabilised = False
@@ -568,8 +788,8 @@ def fit_frd(frd, order: int | None = None, method: str = "sk", *, degrees=None, 
             c_iter = criteria(we0 * (frd.data - Hhat_new))[0]
             history = history + (IterationRecord("stabilise", 0, *criteria(we0 * (frd.data - Hhat_new)),
                                                  np.nan, 0.0),)
-    c2, cinf, cert = _certify(model, frd.data, frd.omega, dt, we0, Hhat, transpose, stable, c_iter)
-    return FitResult(model=model, method=method, form=form, order=sum(degs), degrees=degs,
+    c2, cinf, cert = _certify(model, frd.data, frd.omega, dt, we0, Hhat, transpose, stable, c_iter, mfd_cond)
+    return FitResult(model=model, method=method, form=form, order=par.order, degrees=degs,
                      criterion_2=c2, criterion_inf=cinf, history=history,
                      seconds=time.perf_counter() - t_start, theta=theta, parametrisation=par,
                      certificate=cert, stabilised=stabilised, frd=frd, weight=we0,

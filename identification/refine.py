@@ -59,7 +59,7 @@ def _problem_data(par, prob) -> tuple:
     G0 = np.zeros((nf, p + m, m), complex)
     for j, nu in enumerate(par.degrees):
         G0[:, p + j, j] += par.Q[j][:, nu]
-    Qsel = np.stack([par.Q[c][:, k] for c, k in zip(par.cols, par.ks)], axis=1)   # (nf, T)
+    Qsel = par.basis_columns()                                                     # (nf, T)
     WL = np.broadcast_to(np.eye(prob.H.shape[1]), (nf,) + (prob.H.shape[1],) * 2) if prob.WL is None else prob.WL
     return tuple(jnp.asarray(a) for a in (G0, Qsel, par.rows, par.cols, prob.H, prob.S, prob.L, WL, prob.we))
 

@@ -9,7 +9,34 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Check", "Certificate", "CertificateError"]
+import numpy as np
+
+__all__ = ["Check", "Certificate", "CertificateError", "rounding_tolerance"]
+
+_EPS = float(np.finfo(float).eps)
+
+
+def rounding_tolerance(scale, cond=1.0, size: int = 1, *, safety: float = 10.0):
+    """How far a re-computed identity may miss in floating point: ``safety · size · cond · eps · scale``.
+
+    A certificate re-evaluates something that is exact in exact arithmetic — a residual such as
+    ``Ñ Ñ^* − I`` of a co-inner factor, ``N D^{-1} − P`` of a coprime factorisation, a realisation
+    against the values it came from — and compares it with zero.  The computation that produced the
+    checked quantity (a Riccati or linear solve, an eigen-decomposition, sums of ``size`` terms:
+    ``size`` ≈ the dimension) is backward stable: it returns the exact result for data perturbed by
+    about ``size · eps`` relative (Higham, *Accuracy and Stability of Numerical Algorithms*, 2002,
+    §1.5 and ch. 3).  The problem's condition number ``cond`` — e.g.
+    :func:`synthesis.lti.response_condition` for a frequency response, or ``cond(D)`` for a solve
+    with ``D`` — turns that into the forward error of a quantity of size ``scale``.  A residual below
+    that level is rounding and proves nothing wrong; above it something is wrong.  So the tolerance
+    of such a check is this number and not a fixed 1e-9 (too tight for a realisation with poles near
+    the stability boundary, too loose for a well-conditioned one).  ``safety`` covers the constants
+    of the bounds (10: the bounds are attained only up to small factors).  Works on arrays (one
+    tolerance per frequency).
+    """
+    if safety <= 0 or size < 1:
+        raise ValueError(f"rounding_tolerance: need safety > 0 and size >= 1, got {safety}, {size}")
+    return safety * size * _EPS * np.asarray(cond, float) * np.asarray(scale, float)
 
 
 class CertificateError(RuntimeError):

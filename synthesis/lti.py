@@ -27,6 +27,7 @@ __all__ = [
     "four_block",
     "four_block_plant",
     "freqresp",
+    "response_condition",
     "frequency_points",
     "validate_omega",
     "poles",
@@ -349,6 +350,34 @@ def freqresp(sys, omega) -> np.ndarray:
     if not np.all(np.isfinite(G)):
         raise ValueError("frequency response evaluated at (or numerically at) a pole of the system")
     return G
+
+
+def response_condition(sys, omega) -> np.ndarray:
+    """Relative condition number of the frequency response ``G(λ) = D + C (λI − A)^{-1} B`` with
+    respect to relative perturbations of the realisation, per frequency, shape (n_freq,):
+
+        κ(λ) = (‖A‖ ‖C R‖ ‖R B‖ + ‖B‖ ‖C R‖ + ‖C‖ ‖R B‖ + ‖D‖) / ‖G(λ)‖,   R = (λI − A)^{-1}
+
+    (spectral norms; the first-order change of ``G`` under ``δA, δB, δC, δD`` of relative size ε is at
+    most ``ε κ ‖G‖``).  It is what rounding in the realisation — or in its evaluation — does to a
+    response: large near poles close to ``λ`` and for badly scaled realisations.  Use it with
+    :func:`synthesis.certificate.rounding_tolerance`.  ``1`` for a static system.
+    """
+    sys = as_ss(sys)
+    A, B, C, D = ss_data(sys)
+    lam = frequency_points(omega, sys.dt or 0)
+    nf, n = lam.size, A.shape[0]
+    if n == 0:
+        return np.ones(nf)
+    M = lam[:, None, None] * np.eye(n) - A[None]
+    RB = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (nf,) + B.shape))
+    CR = np.swapaxes(np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(C.T.astype(complex), (nf,) + C.T.shape)), 1, 2)
+    G = C[None] @ RB + D[None]
+    nrm = lambda X: np.linalg.norm(X, ord=2, axis=(-2, -1))
+    a, b, c, d = (float(np.linalg.norm(X, 2)) if X.size else 0.0 for X in (A, B, C, D))
+    ncr, nrb = nrm(CR), nrm(RB)
+    num = a * ncr * nrb + b * ncr + c * nrb + d
+    return num / np.maximum(nrm(G), 1e-300 * max(num.max(initial=0.0), 1e-300))
 
 
 def poles(sys) -> np.ndarray:

@@ -48,6 +48,35 @@ def test_noise_free_closed_loop_data_recovers_the_system(stage):
     assert np.max(np.linalg.norm(r.factors_data.data - ref, axis=(1, 2)) / np.linalg.norm(ref, axis=(1, 2))) < 1e-9
 
 
+def test_fixed_rigid_body_poles(stage):
+    # the double integrators at z = 1 fixed, the resonances identified from noise-free closed-loop data
+    P, C, om, T = stage
+    W, V = np.diag([1, 1, 1 / KC, 1 / KC]), np.diag([1, 1, KC, KC])
+    r = coprime_factor_id(FRD(om, T, DT), C, W, V, 8, method="sk", strictly_proper=True, fixed_poles=[1, 1])
+    assert r.certificate.passed, str(r.certificate)
+    pm = poles(r.model)
+    assert r.order == 8 and np.sum(pm == 1.0) == 4
+    true_free = poles(P)[np.abs(poles(P) - 1) > 1e-6]
+    assert max(np.min(np.abs(pm[pm != 1.0] - p)) / abs(p) for p in true_free) < 1e-8
+    Pt, Ph = freqresp(P, om), freqresp(r.model, om)
+    assert np.max(np.linalg.norm(Ph - Pt, axis=(1, 2)) / np.linalg.norm(Pt, axis=(1, 2))) < 1e-8
+
+
+def test_coinner_check_fails_only_when_something_is_wrong(stage):
+    # the tolerance comes from the rounding of the computation: the genuine factor passes, one that is
+    # off by 1e-7 (far below any fixed "1e-6 relative" rule, far above rounding) does not
+    from identification.coprime_id import coinner_defect, coinner_factors_of_experiment, experiment_row
+    P, C, om, T = stage
+    V2, V1 = control.ss([], [], [], np.eye(2), DT), control.ss([], [], [], KC * np.eye(2), DT)
+    G = experiment_row(C, V2, V1)
+    _, Ne, _ = coinner_factors_of_experiment(C, V2, V1)
+    pred, ev, rho, rho_tol = coinner_defect(G, Ne, om)
+    assert rho <= rho_tol
+    defect = lambda N: np.max(np.abs((lambda c: c @ np.conj(np.swapaxes(c, 1, 2)) - np.eye(2))(freqresp(N, om))), axis=(1, 2))
+    assert np.all(defect(Ne) <= 10 * pred + ev)
+    assert not np.all(defect(Ne * (1 + 1e-7)) <= 10 * pred + ev)
+
+
 def test_reduced_order_lawson_and_open_loop_input(stage):
     P, C, om, T = stage
     W, V = np.diag([1, 1, 1 / KC, 1 / KC]), np.diag([1, 1, KC, KC])

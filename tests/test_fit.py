@@ -88,6 +88,52 @@ def test_siso_continuous_and_left_form():
         assert rm.model.nstates == 4 and rm.certificate.passed
 
 
+@pytest.mark.parametrize("form", ["right", "left"])
+def test_fixed_poles_exact_and_the_rest_recovered(stage, form):
+    # the rigid body's double integrators (four poles at z = 1, two per input) fixed; the two
+    # resonances are fitted from noise-free data
+    P, om, H = stage
+    r = fit_frd(FRD(om[::4], H[::4], DT), 8, "sk", strictly_proper=True, fixed_poles=[1, 1], form=form)
+    assert r.certificate.passed, str(r.certificate)
+    assert r.order == 8 and r.model.nstates == 8 and r.degrees == (2, 2)
+    pm = poles(r.model)
+    assert np.sum(pm == 1.0) == 4                                  # exactly where fixed
+    true_free = poles(P)[np.abs(poles(P) - 1) > 1e-6]
+    assert _match_poles(true_free, pm[pm != 1.0]) < 1e-8            # the rest recovered to 1e-8
+    G = freqresp(r.model, om)                                       # on every line, also off the fit grid
+    assert np.max(np.linalg.norm(G - H, axis=(1, 2)) / np.linalg.norm(H, axis=(1, 2))) < 1e-8
+
+
+def test_fixed_poles_continuous_and_refinement_keeps_them():
+    om = np.logspace(0, 4, 120)
+    P = flexible_stage()                                            # continuous: double integrators at s = 0
+    H = freqresp(P, om)
+    r = fit_frd(FRD(om, H), 8, "sk", strictly_proper=True, fixed_poles=[0, 0])
+    assert r.certificate.passed and np.sum(poles(r.model) == 0.0) == 4
+    assert np.max(np.linalg.norm(freqresp(r.model, om) - H, axis=(1, 2)) / np.linalg.norm(H, axis=(1, 2))) < 1e-8
+    rng = np.random.default_rng(5)
+    Hn = H * (1 + 0.01 * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)))
+    rn = fit_frd(FRD(om, Hn), 8, "sk", strictly_proper=True, fixed_poles=[0, 0], max_iter=10)
+    ref = refine_fit(rn, "l2", max_iter=2)
+    assert ref.certificate.passed and ref.criterion_2 <= rn.criterion_2 * (1 + 1e-9)
+    assert np.sum(poles(ref.model) == 0.0) == 4
+
+
+def test_fixed_poles_bad_input(stage):
+    P, om, H = stage
+    frd = FRD(om[::8], H[::8], DT)
+    with pytest.raises(ValueError, match="conjugate"):
+        fit_frd(frd, 8, fixed_poles=[0.9 + 0.1j])
+    with pytest.raises(ValueError, match="finite"):
+        fit_frd(frd, 8, fixed_poles=[np.nan])
+    with pytest.raises(ValueError, match="fixed poles"):
+        fit_frd(frd, 2, fixed_poles=[1, 1])                          # 4 fixed poles > order 2
+    with pytest.raises(ValueError, match="stable=True"):
+        fit_frd(frd, 8, fixed_poles=[1, 1], stable=True)
+    with pytest.raises(ValueError, match="grid"):
+        fit_frd(FRD(np.r_[0.0, om[1:50]], H[:50], DT), 8, fixed_poles=[1, 1])   # z = 1 is the point ω = 0
+
+
 def test_iv_removes_sk_bias_with_relative_weights():
     # Relative (elementwise 1/|H|) weighting on a 3x2 system with 1% relative noise: the SK fixed
     # point is biased; IV reaches the stationary point of the true criterion (lower criterion and
