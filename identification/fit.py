@@ -41,7 +41,7 @@ import control
 import numpy as np
 
 from synthesis.certificate import Certificate, Check, rounding_tolerance
-from synthesis.lti import balance, freqresp, frequency_points, response_condition, stability_margin
+from synthesis.lti import balance, conjugate_groups, freqresp, frequency_points, response_condition, stability_margin
 
 from .frd import FRD, as_frd
 
@@ -158,21 +158,9 @@ def fixed_poles_of(poles, x: np.ndarray, dt: float, scale: float, what: str = "f
         return None
     if not np.all(np.isfinite(pl)):
         raise ValueError(f"{what}: fixed_poles must be finite, got {pl}")
-    pl = pl / (scale if dt == 0 else 1.0)
-    sections, used = [], np.zeros(pl.size, bool)
-    for i, r in enumerate(pl):
-        if used[i]:
-            continue
-        used[i] = True
-        if abs(r.imag) <= 1e-12 * max(1.0, abs(r)):
-            sections.append(np.array([1.0, -r.real]))
-            continue
-        cand = [k for k in range(pl.size) if not used[k] and abs(pl[k] - np.conj(r)) <= 1e-9 * max(1.0, abs(r))]
-        if not cand:
-            raise ValueError(f"{what}: fixed pole {r * (scale if dt == 0 else 1.0):.6g} has no complex "
-                             "conjugate among fixed_poles (a real model needs both)")
-        used[cand[0]] = True
-        sections.append(np.array([1.0, -2 * r.real, abs(r) ** 2]))
+    # real sections in the basis variable (continuous: x = s/σ)
+    sections = [np.real(np.poly(g / (scale if dt == 0 else 1.0))) for g in
+                conjugate_groups(pl, 1e-9, f"{what}: fixed_poles")]
     vals = np.prod([np.polyval(c, x) for c in sections], axis=0)
     if np.min(np.abs(vals)) <= 1e-12 * max(1.0, np.max(np.abs(vals))):
         raise ValueError(f"{what}: a fixed pole lies on the data's frequency grid (f(x) = 0 there); "

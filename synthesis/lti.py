@@ -28,6 +28,7 @@ __all__ = [
     "four_block_plant",
     "freqresp",
     "response_condition",
+    "conjugate_groups",
     "frequency_points",
     "validate_omega",
     "poles",
@@ -350,6 +351,29 @@ def freqresp(sys, omega) -> np.ndarray:
     if not np.all(np.isfinite(G)):
         raise ValueError("frequency response evaluated at (or numerically at) a pole of the system")
     return G
+
+
+def conjugate_groups(roots, tol: float = 1e-9, what: str = "roots") -> list[np.ndarray]:
+    """The roots of a real polynomial as real singletons and complex-conjugate pairs ``(r, r̄)``.
+
+    A root with ``|Im r| ≤ 1e-12 max(1, |r|)`` is real; every other root must have its conjugate
+    among the others within ``tol · max(1, |r|)`` (the pair is returned as exact conjugates).
+    Raises ``ValueError`` naming ``what`` and the root without a conjugate."""
+    roots = np.atleast_1d(np.asarray(roots, dtype=complex)).ravel()
+    out, used = [], np.zeros(roots.size, bool)
+    for i, r in enumerate(roots):
+        if used[i]:
+            continue
+        used[i] = True
+        if abs(r.imag) <= 1e-12 * max(1.0, abs(r)):
+            out.append(np.array([r.real + 0j]))
+            continue
+        cand = [k for k in range(roots.size) if not used[k] and abs(roots[k] - np.conj(r)) <= tol * max(1.0, abs(r))]
+        if not cand:
+            raise ValueError(f"{what}: {r:.6g} has no complex conjugate among them (a real polynomial needs both)")
+        used[min(cand, key=lambda k: abs(roots[k] - np.conj(r)))] = True
+        out.append(np.array([r, np.conj(r)]))
+    return out
 
 
 def response_condition(sys, omega) -> np.ndarray:

@@ -63,7 +63,7 @@ import scipy.optimize as sopt
 from numpy.polynomial import chebyshev as npc
 
 from .certificate import Certificate, Check
-from .lti import bilinear_to_continuous, freqresp, is_stable, poles, ss_data, validate_omega
+from .lti import bilinear_to_continuous, conjugate_groups, freqresp, is_stable, poles, ss_data, validate_omega
 from .norms import hinfnorm
 
 __all__ = ["MagFit", "magfit", "overbound_fit", "sb10yd_fit", "fit_error", "CAP_RTOL"]
@@ -410,26 +410,6 @@ def _spectral_factor(p: np.ndarray) -> tuple[np.ndarray, float]:
     return roots, K
 
 
-def _factors(roots: np.ndarray) -> list[np.ndarray]:
-    """Real first-order and complex-pair second-order factors of a real polynomial's roots."""
-    out, used = [], np.zeros(roots.size, bool)
-    for i, r in enumerate(roots):
-        if used[i]:
-            continue
-        used[i] = True
-        if abs(r.imag) <= 1e-12 * max(1.0, abs(r)):
-            out.append(np.array([r.real + 0j]))
-            continue
-        j = min((k for k in range(roots.size) if not used[k]), key=lambda k: abs(roots[k] - np.conj(r)),
-                default=None)
-        if j is None:
-            out.append(np.array([r]))
-            continue
-        used[j] = True
-        out.append(np.array([r, np.conj(r)]))
-    return out
-
-
 def _cancel_pairs(zeros, poles, theta, tol: float = _PAIR_TOL) -> tuple[np.ndarray, np.ndarray]:
     """Remove pole–zero pairs (real with real, complex pair with complex pair) whose magnitude
     factor ``Π |e^{jθ} − z| / |e^{jθ} − p|`` varies by less than ``tol`` (log, peak to peak) over
@@ -437,7 +417,7 @@ def _cancel_pairs(zeros, poles, theta, tol: float = _PAIR_TOL) -> tuple[np.ndarr
     no reason to put dynamics (typically a near-cancelling pair against the circle, left where the
     LP's positivity floors were active).  Closest pairs first; returns ``(zeros, poles)``."""
     x = np.exp(1j * np.asarray(theta, float))
-    zf, pf = _factors(np.asarray(zeros, complex)), _factors(np.asarray(poles, complex))
+    zf, pf = conjugate_groups(zeros, 1e-6, "zeros"), conjugate_groups(poles, 1e-6, "poles")
     while True:
         best = None
         for i, fz in enumerate(zf):
