@@ -32,8 +32,8 @@ from synthesis.coprime import coinner_lcf_gains, inner_rcf_gains, transpose_ss
 from synthesis.lti import (as_ss, balance, common_dt, four_block, freqresp, frequency_points, is_stable,
                            response_condition, ss_data, stability_margin)
 
-from .fit import (IterationRecord, MFDParametrisation, MFDProblem, column_degrees, criteria, fixed_poles_of,
-                  mfd_iterations)
+from .fit import (IterationRecord, MFDParametrisation, MFDProblem, column_degrees, criteria, fit_options,
+                  fixed_poles_of, mfd_iterations)
 from .frd import FRD, as_frd
 
 __all__ = ["CoprimeIDResult", "coprime_factor_id", "coinner_factors_of_experiment", "experiment_row",
@@ -287,6 +287,8 @@ def coprime_factor_id(frd, C_exp, W=None, V=None, order: int | None = None, *, m
         raise ValueError(f"C_exp has dt={C.dt} but the data has dt={frd.dt}")
     if method not in ("sk", "iv", "lawson"):
         raise ValueError(f"method must be 'sk', 'iv' or 'lawson', got {method!r}")
+    max_iter, sk_iter, tol, strictly_proper = fit_options(max_iter, sk_iter, tol, strictly_proper,
+                                                          "coprime_factor_id")
     omega, dt = frd.omega, frd.dt
     Cw = freqresp(C, omega)
     CI = np.concatenate([Cw, np.broadcast_to(np.eye(nu), (omega.size, nu, nu))], axis=2)

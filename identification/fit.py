@@ -40,13 +40,14 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from synthesis.arguments import as_int, as_positive
 from synthesis.certificate import Certificate, Check, rounding_tolerance
 from synthesis.lti import balance, conjugate_groups, freqresp, frequency_points, response_condition, stability_margin
 
 from .frd import FRD, as_frd
 
-__all__ = ["IterationRecord", "MFDParametrisation", "FixedPoles", "fixed_poles_of", "FitResult", "OrderScan", "fit_frd",
-           "order_scan", "criteria"]
+__all__ = ["IterationRecord", "MFDParametrisation", "FixedPoles", "fixed_poles_of", "fit_options", "column_degrees",
+           "FitResult", "OrderScan", "fit_frd", "order_scan", "criteria"]
 
 _METHODS = ("sk", "iv", "lawson")
 
@@ -153,7 +154,10 @@ def fixed_poles_of(poles, x: np.ndarray, dt: float, scale: float, what: str = "f
     a data point."""
     if poles is None:
         return None
-    pl = np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()
+    raw = np.asarray(poles)
+    if raw.dtype.kind not in "biufc" or raw.dtype.kind == "b":
+        raise ValueError(f"{what}: fixed_poles must be numbers (poles in the s- or z-plane), got {poles!r}")
+    pl = np.atleast_1d(raw.astype(complex)).ravel()
     if pl.size == 0:
         return None
     if not np.all(np.isfinite(pl)):
@@ -619,21 +623,34 @@ def _elementwise_weight(weight, nf, p, m, what="weight") -> np.ndarray:
     return np.array(w)
 
 
+def fit_options(max_iter, sk_iter, tol, strictly_proper, what: str = "fit_frd") -> tuple[int, int, float, bool]:
+    """The iteration options shared by :func:`fit_frd` and
+    :func:`identification.coprime_id.coprime_factor_id`, checked: ``max_iter``, ``sk_iter``
+    positive integers, ``tol`` a positive finite number, ``strictly_proper`` a bool."""
+    if not isinstance(strictly_proper, (bool, np.bool_)):
+        raise ValueError(f"{what}: strictly_proper must be True or False, got {strictly_proper!r}")
+    return (as_int(max_iter, f"{what}: max_iter"), as_int(sk_iter, f"{what}: sk_iter"),
+            as_positive(tol, f"{what}: tol"), bool(strictly_proper))
+
+
 def column_degrees(order, degrees, m, n_fixed: int = 0):
     """Free MFD column degrees ``ν_j``: given, or ``order − n_fixed`` split as evenly as possible
     over the ``m`` columns (``order``: McMillan degree of the model, ``n_fixed`` fixed poles included)."""
     if degrees is not None:
-        degs = tuple(int(d) for d in degrees)
-        if len(degs) != m or any(d < 0 for d in degs):
-            raise ValueError(f"degrees must be {m} non-negative integers (one per MFD column), got {degrees}")
+        if np.ndim(degrees) != 1 or len(degrees) != m:
+            raise ValueError(f"degrees must be {m} non-negative integers (one per MFD column), got {degrees!r}")
+        degs = tuple(as_int(d, "degrees", minimum=0) for d in degrees)
+        if order is not None:
+            order = as_int(order, "order")
         if order is not None and sum(degs) + n_fixed != order:
             raise ValueError(f"degrees {degs} sum to {sum(degs)}" + (f" plus {n_fixed} fixed poles" if n_fixed else "")
                              + f", not order {order}")
         if sum(degs) + n_fixed == 0:
             raise ValueError("degrees are all zero: a static model needs no fit")
         return degs
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
-        raise ValueError(f"order must be a positive integer (McMillan degree), got {order!r}")
+    if order is None:
+        raise ValueError("order (the McMillan degree) or degrees must be given")
+    order = as_int(order, "order (the McMillan degree)")
     if order < n_fixed:
         raise ValueError(f"order {order} is below the number of fixed poles of the model ({n_fixed}: "
                          f"each fixed pole is a pole of each of the {m} MFD columns)")
@@ -736,9 +753,9 @@ def fit_frd(frd, order: int | None = None, method: str = "sk", *, degrees=None, 
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
     if form not in ("right", "left"):
         raise ValueError(f"form must be 'right' or 'left', got {form!r}")
-    for nm, v in (("max_iter", max_iter), ("sk_iter", sk_iter)):
-        if not isinstance(v, (int, np.integer)) or v < 1:
-            raise ValueError(f"{nm} must be a positive integer, got {v!r}")
+    max_iter, sk_iter, tol, strictly_proper = fit_options(max_iter, sk_iter, tol, strictly_proper)
+    if not isinstance(stable, (bool, np.bool_)):
+        raise ValueError(f"fit_frd: stable must be True or False, got {stable!r}")
     nf = frd.n_freq
     p0, m0 = frd.shape
     we0 = _elementwise_weight(weight, nf, p0, m0)

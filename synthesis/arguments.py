@@ -1,5 +1,5 @@
 """The rules for scalar arguments: counts and sizes are integers (never truncated), tolerances are
-positive and finite.  Frequency grids have their own rule, :func:`synthesis.lti.validate_omega`.
+positive and finite (or non-negative where zero means "none", as a sample time or a slack).  Frequency grids have their own rule, :func:`synthesis.lti.validate_omega`.
 
 Every error is a ``ValueError`` whose message starts with the argument's ``name`` and quotes the
 value that was given.
@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["as_int", "as_positive"]
+__all__ = ["as_int", "as_positive", "as_nonnegative"]
 
 
 def _shown(value) -> str:
@@ -47,4 +47,15 @@ def as_positive(value, name: str) -> float:
     v = float(value)
     if not (np.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be a positive finite number, got {_shown(value)}")
+    return v
+
+
+def as_nonnegative(value, name: str) -> float:
+    """``value`` as a finite ``float ≥ 0`` (a sample time, where 0 means continuous; a slack or a
+    selection margin, where 0 means none), or ``ValueError``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a non-negative number, got {_shown(value)}")
+    v = float(value)
+    if not (np.isfinite(v) and v >= 0):
+        raise ValueError(f"{name} must be a non-negative finite number, got {_shown(value)}")
     return v

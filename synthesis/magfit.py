@@ -62,6 +62,7 @@ import numpy as np
 import scipy.optimize as sopt
 from numpy.polynomial import chebyshev as npc
 
+from .arguments import as_int, as_nonnegative, as_positive
 from .certificate import Certificate, Check
 from .lti import bilinear_to_continuous, conjugate_groups, freqresp, is_stable, poles, ss_data, validate_omega
 from .norms import hinfnorm
@@ -526,19 +527,22 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     unsorted, beyond Nyquist), a bad order, or a bad ``upper``.
     """
     t0 = time.perf_counter()
-    omega, mag, w = _check_data(omega, mag, float(dt), weights)
-    if order is not None and (int(order) != order or order < 0):
-        raise ValueError(f"order must be a non-negative integer, got {order}")
-    if order is None and (int(max_order) != max_order or max_order < 0):
-        raise ValueError(f"max_order must be a non-negative integer, got {max_order}")
+    dt = as_nonnegative(dt, "magfit: dt")
+    omega, mag, w = _check_data(omega, mag, dt, weights)
+    order = None if order is None else as_int(order, "magfit: order", minimum=0)
+    max_order = as_int(max_order, "magfit: max_order", minimum=0)
+    if not isinstance(lower_bound, (bool, np.bool_)):
+        raise ValueError(f"magfit: lower_bound must be True or False, got {lower_bound!r}")
+    order_tol, tol = as_nonnegative(order_tol, "magfit: order_tol"), as_positive(tol, "magfit: tol")
+    target = None if target is None else as_nonnegative(target, "magfit: target")
+    omega0 = None if omega0 is None else as_positive(omega0, "magfit: omega0")
+    max_root = None if max_root is None else as_positive(max_root, "magfit: max_root")
     if upper is not None:
-        upper = float(upper)
-        if not (np.isfinite(upper) and upper > 0):
-            raise ValueError(f"upper must be a positive number, got {upper}")
+        upper = as_positive(upper, "magfit: upper")
         if lower_bound and upper < float(mag.max()):
             raise ValueError(f"upper = {upper:.6g} must be at least the largest magnitude {mag.max():.6g} "
                              "(an overbound cannot stay below it)")
-    theta, om0 = _theta(omega, float(dt), omega0)
+    theta, om0 = _theta(omega, dt, omega0)
     # scale invariance: the LPs see data centred at 1 in log scale (their tolerances are absolute)
     logd = np.log(mag)
     ref = float(np.exp(0.5 * (logd.max() + logd.min())))
@@ -562,7 +566,7 @@ def magfit(omega, mag, order: int | None = None, *, dt: float = 0.0, max_order: 
     n, e_lp, b, a = fits[pick]
 
     def realise(cancel):
-        W = _build_W(b * ref ** 2, a, float(dt), om0, theta if cancel else None)
+        W = _build_W(b * ref ** 2, a, dt, om0, theta if cancel else None)
         if max_root is not None and dt == 0:
             W = _clip_roots(W, float(max_root))
         W = _recentre(W, omega, mag, w, lower_bound, upper)
@@ -636,9 +640,11 @@ def sb10yd_fit(omega, mag, order: int, *, dt: float = 0.0) -> MagFit:
     import slycot
 
     t0 = time.perf_counter()
-    omega, mag, w = _check_data(omega, mag, float(dt), None)
-    if int(order) != order or order < 0 or order > omega.size - 1:
-        raise ValueError(f"order must be an integer in [0, {omega.size - 1}], got {order}")
+    dt = as_nonnegative(dt, "sb10yd_fit: dt")
+    omega, mag, w = _check_data(omega, mag, dt, None)
+    order = as_int(order, "sb10yd_fit: order", minimum=0)
+    if order > omega.size - 1:
+        raise ValueError(f"sb10yd_fit: order must be an integer in [0, {omega.size - 1}], got {order}")
     om = omega * dt if dt > 0 else omega
     n, A, B, C, D = slycot.sb10yd(1 if dt > 0 else 0, 1, omega.size, mag.copy(),
                                   np.zeros_like(mag), om.copy(), int(order), 0.0)

@@ -135,6 +135,14 @@ def test_errors(stage):
         coprime_factor_id(frd.subset(slice(0, 2)), C, None, None, 8)
     with pytest.raises(ValueError, match="dt"):
         coprime_factor_id(frd, pd_stage_controller(2 * DT), None, None, 4)
+    for kw, match in (({"max_iter": 1.5}, "coprime_factor_id: max_iter"), ({"tol": 0}, "coprime_factor_id: tol"),
+                      ({"strictly_proper": None}, "coprime_factor_id: strictly_proper")):
+        with pytest.raises(ValueError, match=match):
+            coprime_factor_id(frd, C, None, None, 4, **kw)
+    with pytest.raises(ValueError, match="order .*must be an integer"):
+        coprime_factor_id(frd, C, None, None, 4.5)
+    with pytest.raises(ValueError, match="coprime_factor_id: fixed_poles must be finite"):
+        coprime_factor_id(frd, C, None, None, 8, fixed_poles=[1, np.inf])
 
 
 def test_noisy_lawson_then_jax_refinement(stage):

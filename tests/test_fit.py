@@ -201,6 +201,26 @@ def test_bad_input():
         fit_frd(np.ones((5, 1, 1)), 1)
 
 
+@pytest.mark.parametrize("args, kw, match", [
+    ((2.5,), {}, "order .*must be an integer"),                     # never truncated to 2
+    ((True,), {}, "order .*must be an integer"),
+    ((None,), {}, "order .* or degrees must be given"),
+    ((None,), {"degrees": (1.5, 1)}, "degrees must be an integer"),
+    ((None,), {"degrees": 2}, "degrees must be 2 non-negative integers"),
+    ((2,), {"max_iter": 0}, "fit_frd: max_iter"),
+    ((2,), {"sk_iter": 2.5}, "fit_frd: sk_iter"),
+    ((2,), {"tol": -1e-8}, "fit_frd: tol"),
+    ((2,), {"tol": "small"}, "fit_frd: tol"),
+    ((2,), {"strictly_proper": "no"}, "fit_frd: strictly_proper"),
+    ((2,), {"stable": 1}, "fit_frd: stable"),
+    ((2,), {"fixed_poles": ["z = 1"]}, "fit_frd: fixed_poles must be numbers"),
+])
+def test_options_are_checked(args, kw, match):
+    om = np.linspace(1, 10, 12)
+    with pytest.raises(ValueError, match=match):
+        fit_frd(FRD(om, np.ones((12, 2, 2))), *args, **kw)
+
+
 def test_refine_never_worse_and_gradients():
     s = control.tf("s")
     G = control.ss(4 * (s + 2) / ((s + 1) * (s ** 2 + 0.2 * s + 9)))

@@ -141,6 +141,35 @@ def test_upper_cap_keeps_an_overbound_below_the_static_bound(cap_factor):
     assert fit.max_ratio < 0.5 * overbound_fit(om, g, 0).max_ratio
 
 
+@pytest.mark.parametrize("kw, match", [
+    ({"order": 1.5}, "magfit: order must be an integer"),          # never truncated to 1
+    ({"order": True}, "magfit: order must be an integer"),
+    ({"order": "2"}, "magfit: order must be an integer"),
+    ({"order": None, "max_order": -1}, "magfit: max_order"),
+    ({"dt": -1e-3}, "magfit: dt"),
+    ({"dt": "0.01"}, "magfit: dt"),
+    ({"tol": 0.0}, "magfit: tol"),
+    ({"order_tol": np.nan}, "magfit: order_tol"),
+    ({"lower_bound": "yes"}, "magfit: lower_bound"),
+    ({"omega0": -1.0}, "magfit: omega0"),
+    ({"max_root": 0.0}, "magfit: max_root"),
+    ({"upper": np.inf}, "magfit: upper"),
+])
+def test_options_are_checked(kw, match):
+    omega = np.logspace(-1, 1, 8)
+    args = {"order": 2, **kw}
+    with pytest.raises(ValueError, match=match):
+        magfit(omega, np.ones(8), args.pop("order"), **args)
+
+
+def test_sb10yd_options_are_checked():
+    omega = np.logspace(-1, 1, 8)
+    with pytest.raises(ValueError, match="sb10yd_fit: order must be an integer"):
+        sb10yd_fit(omega, np.ones(8), 2.5)
+    with pytest.raises(ValueError, match="sb10yd_fit: dt"):
+        sb10yd_fit(omega, np.ones(8), 2, dt=np.nan)
+
+
 def test_upper_cap_errors():
     om = np.logspace(-1, 2, 30)
     g = 0.2 + 0.8 / (1 + ((om - 10.0) / 1.5) ** 2)

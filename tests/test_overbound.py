@@ -137,3 +137,22 @@ def test_bad_input():
         overbound(OM, g, 1.5)
     with pytest.raises(ValueError, match="increasing"):
         overbound(OM[::-1], g)
+    with pytest.raises(ValueError, match="real numbers"):
+        overbound(OM, g.astype(str))
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"order": 2.5}, "overbound: order must be an integer"),       # never truncated
+    ({"order": -1}, "overbound: order must be an integer ≥ 0"),
+    ({"max_order": 3.5}, "overbound: max_order"),
+    ({"max_order": "4"}, "overbound: max_order"),
+    ({"dt": -DT}, "overbound: dt"),
+    ({"selection_tol": -0.1}, "overbound: selection_tol"),
+    ({"selection_tol": np.nan}, "overbound: selection_tol"),
+    ({"floor": 0.0}, "overbound: floor"),
+    ({"cap": np.nan}, "overbound: cap must be a number"),
+    ({"cap": "sup"}, "overbound: cap must be a number"),
+])
+def test_options_are_checked(kw, match):
+    with pytest.raises(ValueError, match=match):
+        overbound(OM, _gamma(), **kw)

@@ -24,11 +24,13 @@ order it picked and why (:attr:`Overbound.reason`) and lists every candidate.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import control
 import numpy as np
 
+from synthesis.arguments import as_int, as_nonnegative, as_positive
 from synthesis.certificate import Certificate, Check
 from synthesis.lti import freqresp, is_stable, poles, validate_omega
 from synthesis.magfit import CAP_RTOL, MagFit, overbound_fit
@@ -137,20 +139,23 @@ def overbound(omega, gamma, order: int | None = None, *, dt: float = 0.0, max_or
     Returns :class:`Overbound`.  Raises ``ValueError`` on complex, NaN/inf or negative γ, mismatched
     lengths, all-zero γ, a cap below ``sup γ``, a bad order, or a bad frequency grid.
     """
-    omega, gamma = _check_gamma(omega, gamma, float(dt))
+    dt = as_nonnegative(dt, "overbound: dt")
+    order = None if order is None else as_int(order, "overbound: order", minimum=0)
+    max_order = as_int(max_order, "overbound: max_order", minimum=0)
+    selection_tol = as_nonnegative(selection_tol, "overbound: selection_tol")
+    floor = None if floor is None else as_positive(floor, "overbound: floor")
+    omega, gamma = _check_gamma(omega, gamma, dt)
     gmax = float(gamma.max(initial=0.0))
     if gmax <= 0:
         raise ValueError("gamma is zero everywhere: the static bound 0 needs no dynamic overbound")
-    g = np.maximum(gamma, 1e-9 * gmax if floor is None else float(floor))
-    cap = gmax if cap is None else float(cap)
-    if np.isnan(cap) or cap < gmax:
-        raise ValueError(f"cap = {cap} must be at least sup γ = {gmax:.6g}")
-    if order is not None and (isinstance(order, bool) or int(order) != order or order < 0):
-        raise ValueError(f"order must be a non-negative integer or None, got {order!r}")
-    if int(max_order) != max_order or max_order < 0:
-        raise ValueError(f"max_order must be a non-negative integer, got {max_order!r}")
-    if not (np.isfinite(selection_tol) and selection_tol >= 0):
-        raise ValueError(f"selection_tol must be a non-negative number, got {selection_tol!r}")
+    g = np.maximum(gamma, 1e-9 * gmax if floor is None else floor)
+    if cap is None:
+        cap = gmax
+    elif isinstance(cap, (bool, np.bool_)) or not isinstance(cap, numbers.Real) or np.isnan(cap):
+        raise ValueError(f"overbound: cap must be a number ≥ sup γ (np.inf for none), got {cap!r}")
+    cap = float(cap)
+    if cap < gmax:
+        raise ValueError(f"overbound: cap = {cap} must be at least sup γ = {gmax:.6g}")
     orders = [int(order)] if order is not None else list(range(int(max_order) + 1))
     upper = cap if np.isfinite(cap) else None
     results = []
