@@ -22,10 +22,12 @@ The JAX refinement (``refine_fit`` and the criterion derivatives) is imported la
 estimates FRFs should not get as a side effect of ``import identification``.
 """
 
-from .coprime_id import CoprimeIDResult, coinner_factors_of_experiment, coprime_factor_id
+from .coprime_id import (CoprimeIDResult, coinner_defect, coinner_factors_of_experiment, coprime_factor_id,
+                         experiment_row)
 from .examples import flexible_stage, pd_stage_controller
 from .experiment import Experiment, closed_loop_experiments, simulate_closed_loop
-from .fit import FitResult, IterationRecord, MFDParametrisation, OrderScan, criteria, fit_frd, order_scan
+from .fit import (FitResult, FixedPoles, IterationRecord, MFDParametrisation, OrderScan, criteria, fit_frd,
+                  fixed_poles_of, order_scan)
 from .frd import FRD, as_frd, load_frd, save_frd
 from .frf import ClosedLoopFRF, frf_closed_loop, frf_open_loop
 from .multisine import Multisine, crest_factor, multisine, schroeder_phases
@@ -46,8 +48,9 @@ __all__ = [
     "Multisine", "multisine", "schroeder_phases", "crest_factor",
     "Experiment", "simulate_closed_loop", "closed_loop_experiments",
     "ClosedLoopFRF", "frf_open_loop", "frf_closed_loop",
-    "FitResult", "IterationRecord", "MFDParametrisation", "OrderScan", "fit_frd", "order_scan", "criteria",
+    "FitResult", "IterationRecord", "MFDParametrisation", "FixedPoles", "fixed_poles_of", "OrderScan", "fit_frd",
+    "order_scan", "criteria",
     "RefineResult", "refine_fit", "criterion_function", "criterion_derivatives", "weight_sensitivity",
-    "CoprimeIDResult", "coprime_factor_id", "coinner_factors_of_experiment",
+    "CoprimeIDResult", "coprime_factor_id", "coinner_factors_of_experiment", "experiment_row", "coinner_defect",
     "flexible_stage", "pd_stage_controller",
 ]

@@ -5,7 +5,7 @@ Public names are listed in ``__all__``; everything else is private to its module
 
 from .adaptive_q import AdaptiveQResult, adaptive_q, periodic_disturbance
 from .assumptions import AssumptionError, check_riccati_assumptions, check_stabilizable_detectable
-from .certificate import Certificate, CertificateError, Check
+from .certificate import Certificate, CertificateError, Check, rounding_tolerance
 from .coprime import (coinner_lcf, coinner_lcf_gains, inner_rcf, inner_rcf_gains, normalized_lcf, normalized_rcf,
                       transpose_ss, weighted_rcf)
 from .h2 import h2syn
@@ -32,6 +32,7 @@ from .lti import (
     lft_upper,
     partition,
     poles,
+    response_condition,
     stability_margin,
     validate_omega,
 )
@@ -47,9 +48,9 @@ __all__ = [
     # plumbing and norms
     "GeneralizedPlant", "as_ss", "balance", "bilinear_to_continuous", "bilinear_to_discrete", "common_dt", "dense_grid",
     "four_block", "four_block_plant", "freqresp", "frequency_points", "is_stable", "lft_lower", "lft_upper", "partition", "poles",
-    "stability_margin", "validate_omega", "h2norm", "hinfnorm", "hinfnorm_grid", "balanced_truncation", "Reduction",
+    "response_condition", "stability_margin", "validate_omega", "h2norm", "hinfnorm", "hinfnorm_grid", "balanced_truncation", "Reduction",
     # certificates and assumptions
-    "Certificate", "CertificateError", "Check", "AssumptionError", "check_riccati_assumptions",
+    "Certificate", "CertificateError", "Check", "rounding_tolerance", "AssumptionError", "check_riccati_assumptions",
     "check_stabilizable_detectable",
     # H∞ / H2
     "hinfsyn", "h2syn", "SynthesisResult", "LowerBound", "STATUSES", "OPTIMAL", "SUBOPTIMAL", "INFEASIBLE",
