@@ -147,7 +147,7 @@ def test_standstill_deterministic(stage):
 @pytest.fixture(scope="module")
 def pipeline_sets():
     from cases.wafer_stage.pipeline import Settings, run_pipeline
-    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=30)
+    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=30, compare_free=False)
     return run_pipeline(s, seed=1, log=lambda m: None, synthesis=False)
 
 
@@ -155,38 +155,44 @@ def test_pipeline_model_and_sets(pipeline_sets):
     from cases.wafer_stage.pipeline import U
     r = pipeline_sets
     assert r.failure is None, r.failure
-    P_hat = r.ident.model
-    # P̂ of McMillan degree 8 (no state removable), stabilised by C_exp
+    st = r.main
+    P_hat = st.ident.model
+    # P̂ of McMillan degree 8 (no state removable), stabilised by C_exp, every identity of the
+    # identification certified to the rounding its computation allows
     assert P_hat.nstates == 8
     assert control.minreal(P_hat, tol=1e-9, verbose=False).nstates == 8
+    assert st.ident.certificate.passed, str(st.ident.certificate)
     C_um = c_exp() * (1 / U)
     assert closed_loop_stable(P_hat, C_um)
+    # physical at low frequency: the rigid-body double integrators exactly at z = 1, no other pole on
+    # or outside the unit circle, and the two resonances near 208 / 214 Hz
+    p = poles(P_hat)
+    assert np.sum(p == 1.0) == 4
+    assert np.all(np.abs(p[p != 1.0]) < 1)
     f, _ = resonances(P_hat)
     assert np.min(np.abs(f[:, None] - np.array([208.0, 214.0])), axis=0).max() < 5.0
     # the validation data lie in P_sta and P_dyn: γ_i ≤ sup γ and |W_γ(ω_i)| ≥ γ_i, re-evaluated here
-    vb, ob = r.validation, r.overbound
-    assert vb.certificate.passed
+    vb, ob = st.validation, st.overbound
+    assert vb.certificate.passed and ob.certificate.passed
     for d in vb.sets:
-        assert np.all(d.gamma <= r.gamma + 1e-12)
+        assert np.all(d.gamma <= st.gamma + 1e-12)
         Wg = np.abs(freqresp(ob.W, d.omega)[:, 0, 0])
         assert np.all(Wg >= d.gamma * (1 - 1e-9))
+    # a dynamic bound (not the constant), much tighter than sup γ on average, below it on the whole axis
+    assert ob.order >= 2 and ob.mean_ratio < 0.8 * ob.static_mean_ratio
+    wg_inf = float(hinfnorm(ob.W)[0])
+    assert wg_inf <= st.gamma * (1 + 1e-9)
     # the noise-free true stage on the data grids: its exact Δ (dual-Youla inverse map) is inside P_sta
-    ms = r.model_set
-    Dt, resid = ms.perturbation_of(wafer_stage() * U, vb.omega)
+    Dt, resid = st.model_set.perturbation_of(wafer_stage() * U, vb.omega)
     assert np.max(resid) < 1e-8
-    assert np.linalg.norm(Dt, ord=2, axis=(1, 2)).max() <= r.gamma
-    # J(P̂, C_exp) ≤ J_WC(P_dyn, C_exp) ≤ J(P̂, C_exp) + ‖W_γ‖∞ and J_WC(P_sta) ≤ J(P̂, C_exp) + γ (eq. (28))
-    ce = r.controllers["C_exp"]
+    assert np.linalg.norm(Dt, ord=2, axis=(1, 2)).max() <= st.gamma
+    # J(P̂, C_exp) ≤ J_WC(P_dyn, C_exp) ≤ J_WC(P_sta, C_exp) ≤ J(P̂, C_exp) + γ (eq. (28), P_dyn ⊆ P_sta)
+    ce = st.controllers["C_exp"]
     Jn_grid = ce.rs_dyn.J_nominal
     assert Jn_grid <= ce.J_nom * (1 + 1e-6)
-    wg_inf = float(hinfnorm(ob.W)[0])
-    # W_γ is fitted under the cap sup γ (1 + 1e-6) and certified by AB13DD to 1e-6 of the cap: P_dyn ⊆
-    # P_sta to that factor, so the J_WC's are ordered up to it
-    assert wg_inf <= r.gamma * (1 + 1e-6) ** 2
     assert Jn_grid <= ce.J_dyn * (1 + 1e-9)
-    assert ce.J_dyn <= ce.J_sta * (wg_inf / r.gamma) + 1e-9
-    assert ce.J_dyn <= ce.J_nom + wg_inf + 1e-6
-    assert ce.J_sta <= ce.J_nom + r.gamma + 1e-6
+    assert ce.J_dyn <= ce.J_sta * (1 + 1e-6)
+    assert ce.J_sta <= ce.J_nom + st.gamma + 1e-6
     assert ce.rs_sta.robustly_stable and ce.rs_dyn.robustly_stable
 
 
@@ -216,22 +222,31 @@ def test_pipeline_robust_controller_certificate():
     P_dyn — μ of the robust-stability channel below 1 on the J_WC grid, by the skewed-μ certificate
     computed on the full-order set independently of the D-K iteration (which ran on a reduced plant)
     — its J_WC below the level the D-K K-step certified (up to the reduction error), and stable on
-    the true stage."""
+    the true stage.  C_NP's margin along the true stage's perturbation agrees with the closed-loop
+    poles on the true stage."""
     from cases.wafer_stage.pipeline import Settings, run_pipeline
 
-    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=40, dk_iter=2, dk_grid=30, seconds=0.2)
+    s = Settings(period=1250, n_lines=70, n_periods=3, n_wc=40, dk_iter=2, dk_grid=30, seconds=0.2,
+                 compare_free=False)
     r = run_pipeline(s, seed=1, log=lambda m: None, synthesis=True)
     assert r.failure is None, r.failure
-    rp = r.controllers["C_RP"]
+    st = r.main
+    rp = st.controllers["C_RP"]
     wc = rp.rs_dyn
     assert wc.robustly_stable is True
     assert np.max(wc.rs_upper) < 1.0
     assert wc.certificate.passed
     assert np.isfinite(rp.J_dyn) and rp.J_dyn >= rp.J_nom * (1 - 1e-9)
-    dk = r.dk
+    dk = st.dk
     assert dk.certificate.passed, dk.certificate
     assert dk.best_iteration == 2 and dk.alpha < dk.history[0].alpha
-    assert r.reduction.order < r.reduction.original_order
+    assert st.reduction.order < st.reduction.original_order
     # the D-K ran on a reduced plant; on the full set J_WC stays within 1 % of the certified level
     assert rp.J_dyn <= dk.alpha * 1.01
     assert closed_loop_stable(wafer_stage() * 1e6, rp.C_um)
+    # a margin > 1 along Δ_o proves C_NP stable on the true stage (the homotopy k Δ_o, 0 ≤ k ≤ 1)
+    m, cnp = st.np_margin, st.controllers["C_NP"]
+    assert m.reproduces and m.residual < 1e-5
+    if m.margin > 1:
+        assert cnp.true_stable
+    assert m.small_gain <= m.margin * (1 + 1e-12)      # ρ ≤ σ̄(M11) σ̄(Δ_o)

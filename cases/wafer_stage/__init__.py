@@ -25,10 +25,75 @@ PAPER_TABLE_II = {  # Table II: σx, σy, px, py [nm]
     "C_exp": (25.3, 13.5, 129.4, 60.4),
     "C_RP": (12.7, 6.4, 54.1, 27.4),
 }
+LOW_F = (1.0, 2.0, 3.0)   # [Hz] where the data hardly constrain the model (Fig. 12's low end)
 
 
 def _holds(b: bool) -> str:
     return "**holds**" if b else "**does not hold**"
+
+
+def _pct(a: float, b: float) -> str:
+    return f"{100 * (a - b) / b:+.2f} %" if np.isfinite(a) and np.isfinite(b) and b else "—"
+
+
+def _model_row(st):
+    """One row of the model comparison: poles, low-frequency behaviour, γ, W_γ, J_WC of C_exp."""
+    from synthesis.lti import freqresp, poles
+
+    P = st.ident.model
+    pm = poles(P)
+    near1 = pm[np.abs(pm - 1) < 1e-3]
+    om = 2 * np.pi * np.asarray(LOW_F)
+    off = np.abs(freqresp(P, om)[:, 0, 1])
+    ob, ce = st.overbound, st.controllers.get("C_exp")
+    return [st.label, P.nstates,
+            f"{near1.size} ({'exactly 1' if near1.size and np.all(near1 == 1.0) else 'fitted'})",
+            f"{np.abs(pm).max():.5f}", " / ".join(f"{v:.3g}" for v in off), st.ident.criterion,
+            st.gamma, f"{ob.order}: {ob.mean_ratio:.3g} / {ob.max_ratio:.3g}" if ob is not None else "—",
+            ce.J_sta if ce else None, ce.J_dyn if ce else None]
+
+
+def _table_one(st):
+    rows = []
+    for name in ("C_exp", "C_NP", "C_RP"):
+        if name not in st.controllers:
+            continue
+        e, p = st.controllers[name], PAPER_TABLE_I[name]
+        rows.append([name, e.minimised, e.J_nom, np.nanmin(e.f_bw), e.J_sta, e.J_dyn,
+                     f"{fmt(p[0], 4)} / {fmt(p[1], 4)} / {fmt(p[2], 4)} / {fmt(p[3], 4)}"])
+    return md_table(["controller", "minimised", "J(P̂,C)", "f_BW [Hz]", "J_WC(P_sta,C)", "J_WC(P_dyn,C)",
+                     "paper"], rows, 4)
+
+
+def _overbound_text(st) -> str:
+    vb, ob = st.validation, st.overbound
+    cands = ", ".join(f"{c.requested}→{c.order}: {c.mean_ratio:.3g}/{c.max_ratio:.3g}"
+                      + ("" if c.certified else " (not certified)") for c in ob.candidates)
+    return (f"Validation: γ = sup γ(ω) = {vb.static:.4g} (paper {PAPER_GAMMA}), attained on '{vb.worst_set}' at "
+            f"{vb.worst_omega / 2 / np.pi:.1f} Hz.  Dynamic overbound W_γ: **order {ob.order}**, |W_γ|/γ over "
+            f"the {vb.omega.size} validation frequencies mean **{ob.mean_ratio:.3g}**, max **{ob.max_ratio:.3g}** "
+            f"(the static bound sup γ: mean {ob.static_mean_ratio:.3g}, max {ob.static_max_ratio:.3g}); "
+            f"‖W_γ‖∞ = {ob.peak:.7g} ≤ sup γ (1 + {max(ob.peak / vb.static - 1, 0):.1e}), so P_dyn ⊆ P_sta; "
+            f"|W_γ| ≥ γ at every validation frequency, so every validation data set lies in P_dyn "
+            f"({'certified' if ob.certificate.passed else 'overbound certificate FAILED'}).  Why this order — "
+            f"{ob.reason}.  Orders tried (requested→fitted: mean/max ratio): {cands}.")
+
+
+def _dyn_vs_sta(st) -> list[str]:
+    out = []
+    for name in ("C_exp", "C_RP"):
+        e = st.controllers.get(name)
+        if e is None:
+            continue
+        line = (f"- {name}: J_WC(P_sta) = {fmt(e.J_sta, 5)}, J_WC(P_dyn) = {fmt(e.J_dyn, 5)}, "
+                f"difference {fmt(e.J_sta - e.J_dyn, 3)} ({_pct(e.J_dyn, e.J_sta)})")
+        p = PAPER_TABLE_I[name]
+        if p[2] is not None:
+            line += f"; paper {p[2]} vs {p[3]} ({_pct(p[3], p[2])})."
+        else:
+            line += f"; paper J_WC(P_dyn) = {p[3]} (P_sta not reported)."
+        out.append(line)
+    return out
 
 
 def run(ctx: CaseContext) -> Section:
@@ -40,6 +105,8 @@ def run(ctx: CaseContext) -> Section:
     s = full_settings() if ctx.full else quick_settings()
     res = run_pipeline(s, ctx.seed, ctx.log)
     P_true = wafer_stage()
+    P_true_um = P_true * U
+    main, cmp_ = res.main, res.comparison
     md = [
         "Seed 003 (Oomen et al., IEEE TCST 2014) Steps 1–5 on a **simulated** 2×2 stage (rigid body "
         "16/13 kg, oblique resonances at 208/214 Hz, three more above 400 Hz, ZOH + one-sample delay, "
@@ -48,45 +115,61 @@ def run(ctx: CaseContext) -> Section:
         "",
     ]
     figures = []
-    ev = res.controllers
     if res.failure:
         md += [f"**Stopped early** — {res.failure}.  Steps reached: {', '.join(res.reached) or 'none'}.", ""]
-    if res.ident is not None:
-        idr = res.ident
-        md += [f"Nominal model P̂: McMillan degree {idr.model.nstates} (order {idr.order}), criterion (17) on "
-               f"the data {idr.criterion:.4g}; identification certificate "
-               f"{'passed' if idr.certificate.passed else 'failed: ' + '; '.join(c.name + f' ({c.value:.3g} > {c.bound:.3g})' for c in idr.certificate.failures())}.",
-               ""]
-    if res.validation is not None:
-        vb = res.validation
-        md += [f"Validation: γ = sup γ(ω) = {vb.static:.4g} (paper {PAPER_GAMMA}), attained on "
-               f"'{vb.worst_set}' at {vb.worst_omega / 2 / np.pi:.1f} Hz; W_γ of order {res.overbound.order} "
-               f"(‖W_γ‖∞ = {res.overbound.peak:.7g}, capped at sup γ; |W_γ|/γ over the data: mean "
-               f"{res.overbound.mean_ratio:.3g}, max {res.overbound.max_ratio:.3g} — issue 6's target max ratio ≤ 1.5 at order ≤ 4 "
-               f"{'is met' if res.overbound.max_ratio <= 1.5 else 'is not met'}); every validation data set lies in "
-               f"P_sta (and P_dyn) by construction of γ and |W_γ| ≥ γ "
-               f"({'certified' if res.overbound.certificate.passed else 'overbound certificate FAILED'}).", ""]
+    # ---- the nominal models
+    studies = [st for st in res.studies if st.ident is not None and st.validation is not None]
+    if studies:
+        md += ["### Nominal models (Step 3) and their model sets (Step 4)", "",
+               f"Both models are identified from the same closed-loop data by the control-relevant "
+               f"coprime-factor fit (eq. (17)–(23), McMillan degree 8).  *{main.label}*: the double "
+               f"integrator of each input fixed at z = 1 (four of the eight poles), the rest fitted; "
+               f"*{cmp_.label if cmp_ else 'all poles fitted'}*: every pole fitted.  The true stage's "
+               f"off-diagonal entries are flat at {np.abs(_true_off(P_true_um)):.3g} µm/N below 10 Hz.", "",
+               md_table(["model", "states", "poles at z = 1", "max |pole|",
+                         f"|P̂_xy| at {'/'.join(f'{f:g}' for f in LOW_F)} Hz [µm/N]", "criterion (17)", "sup γ",
+                         "W_γ order: mean / max |W_γ|/γ", "J_WC(P_sta,C_exp)", "J_WC(P_dyn,C_exp)"],
+                        [_model_row(st) for st in studies], 4), ""]
+        for st in studies:
+            cert = st.ident.certificate
+            md += [f"- {st.label}: identification certificate "
+                   + ("passed" if cert.passed else "failed: " + "; ".join(
+                       f"{c.name} ({c.value:.3g} > {c.bound:.3g})" for c in cert.failures()))
+                   + " (each identity checked to the rounding its computation allows)."]
+        if cmp_ is not None and cmp_.ident is not None:
+            from synthesis.lti import poles
+            pf = poles(cmp_.ident.model)
+            unst = pf[np.abs(pf) > 1]
+            if unst.size:
+                md += [f"- Without fixed poles the model has {unst.size} pole(s) outside the unit circle "
+                       f"(|z| = {', '.join(f'{abs(p):.5f}' for p in unst)}, "
+                       f"{', '.join(f'{abs(np.angle(p)) / DT / 2 / np.pi:.1f}' for p in unst)} Hz) where the stage "
+                       "has its rigid-body double integrators; the control-relevant criterion hardly sees it "
+                       "(C_exp stabilises both), but the model is not physical below ~10 Hz."]
+        md += [""]
+    if main is not None and main.overbound is not None:
+        md += [_overbound_text(main), ""]
     # ---- Table I
+    ev = main.controllers if main is not None else {}
     if ev:
-        rows = []
-        for name in ("C_exp", "C_NP", "C_RP"):
-            if name not in ev:
-                continue
-            e = ev[name]
-            p = PAPER_TABLE_I[name]
-            rows.append([name, e.minimised, e.J_nom, np.nanmin(e.f_bw), e.J_sta, e.J_dyn,
-                         f"{fmt(p[0], 4)} / {fmt(p[1], 4)} / {fmt(p[2], 4)} / {fmt(p[3], 4)}"])
-        md += ["### Table I analogue (ours; paper's J(P̂,C) / f_BW / J_WC(P_sta) / J_WC(P_dyn) beside)", "",
-               md_table(["controller", "minimised", "J(P̂,C)", "f_BW [Hz]", "J_WC(P_sta,C)", "J_WC(P_dyn,C)",
-                         "paper"], rows, 4), ""]
+        md += [f"### Table I analogue — {main.label} (ours; paper's J(P̂,C) / f_BW / J_WC(P_sta) / J_WC(P_dyn) "
+               "beside)", "", _table_one(main), ""]
+        if cmp_ is not None and cmp_.controllers:
+            note = ("" if s.dk_on_comparison or "C_RP" not in cmp_.controllers else
+                    "  (Quick mode: its C_RP row is the C_RP designed on the fixed-pole model, evaluated on this "
+                    "model's sets; `--full` runs the skewed D-K on this model too.)")
+            md += [f"### Table I analogue — {cmp_.label}{note}", "", _table_one(cmp_), ""]
+        md += ["Dynamic versus static bound (P_dyn ⊆ P_sta, so J_WC(P_dyn) ≤ J_WC(P_sta)):", ""]
+        for st in studies:
+            md += [f"*{st.label}* (W_γ of order {st.overbound.order}):"] + _dyn_vs_sta(st)
+        md += [""]
         ce = ev["C_exp"]
-        if np.isfinite(res.gamma):
-            bound = ce.J_nom + res.gamma
-            md += [f"γ = {res.gamma:.4g}, J(P̂, C_exp) + γ = {bound:.4g} (paper 18.17 + 0.43 = 18.60).", ""]
+        if np.isfinite(main.gamma):
+            bound = ce.J_nom + main.gamma
+            md += [f"γ = {main.gamma:.4g}, J(P̂, C_exp) + γ = {bound:.4g} (paper 18.17 + 0.43 = 18.60).", ""]
             tol = 1e-3 * bound
             c1 = ce.J_nom <= ce.J_dyn + 1e-9
-            # P_dyn ⊆ P_sta up to ‖W_γ‖∞ / sup γ (the overbound is capped there, certified by AB13DD)
-            wg_ratio = res.overbound.peak / res.gamma
+            wg_ratio = main.overbound.peak / main.gamma
             c2 = ce.J_dyn <= ce.J_sta * max(wg_ratio, 1.0) + 1e-9
             c3 = ce.J_sta <= bound
             c3t = ce.J_sta <= bound + tol
@@ -94,22 +177,24 @@ def run(ctx: CaseContext) -> Section:
                    f"{fmt(ce.J_nom, 5)} ≤ {fmt(ce.J_dyn, 5)} ≤ {fmt(ce.J_sta, 5)} ≤ {fmt(bound, 5)} — first "
                    f"{_holds(c1)}, second {_holds(c2)}, third {_holds(c3)}"
                    + ("" if c3 or not c3t else " exactly but holds within 0.1 % (the skewed-μ upper bound's "
-                      "accuracy on the grid)") +
-                   (f"; the second is tested up to ‖W_γ‖∞/sup γ = 1 + {wg_ratio - 1:.1e} (W_γ is fitted under that cap, so "
-                    f"P_dyn ⊆ P_sta to that factor; J_WC(P_dyn) − J_WC(P_sta) = {ce.J_dyn - ce.J_sta:.1e})") + "."]
+                      "accuracy on the grid)") + "."]
         if "C_NP" in ev:
             e = ev["C_NP"]
-            rs_np = np.isfinite(e.J_dyn)
-            line = (f"- C_NP not robustly stable for P_dyn while C_RP is: C_NP J_WC(P_dyn) = {fmt(e.J_dyn, 4)} "
-                    f"({'robust stability not proven' if not rs_np else 'robustly stable'})")
+            line = (f"- C_NP not robustly stable for the model set while C_RP is (paper: J_WC(P_dyn, C_NP) = ∞): "
+                    f"C_NP J_WC(P_sta) = {fmt(e.J_sta, 4)}, J_WC(P_dyn) = {fmt(e.J_dyn, 4)}")
             if "C_RP" in ev:
                 rp = ev["C_RP"]
-                ok = (not rs_np) and np.isfinite(rp.J_dyn)
-                line += f", C_RP J_WC(P_dyn) = {fmt(rp.J_dyn, 4)} — {_holds(ok)}."
+                ok_sta = (not np.isfinite(e.J_sta)) and np.isfinite(rp.J_sta)
+                ok_dyn = (not np.isfinite(e.J_dyn)) and np.isfinite(rp.J_dyn)
+                line += (f"; C_RP J_WC(P_sta) = {fmt(rp.J_sta, 4)}, J_WC(P_dyn) = {fmt(rp.J_dyn, 4)} — for P_sta "
+                         f"{_holds(ok_sta)}, for P_dyn {_holds(ok_dyn)}"
+                         + ("" if ok_dyn or not np.isfinite(e.J_dyn) else
+                            f" (the dynamic bound is tight enough for C_NP to be robustly stable, at a worst case "
+                            f"{e.J_dyn / e.J_nom:.1f}× its nominal J)") + ".")
             md += [line]
-            if "C_RP" in ev and ev["C_RP"].rs_dyn is not None:
+            if "C_RP" in ev and ev["C_RP"].rs_dyn is not None and main.dk is not None:
                 rd = ev["C_RP"].rs_dyn
-                dk = res.dk
+                dk = main.dk
                 dk_cert = ("passed" if dk.certificate.passed else
                            "failed (" + "; ".join(c.name for c in dk.certificate.failures()) + ")")
                 md += [f"- C_RP's robust-stability certificate on P_dyn: max μ upper bound of the "
@@ -141,17 +226,12 @@ def run(ctx: CaseContext) -> Section:
                          e.J_true,
                          *(list(np.r_[sm.sigma, sm.peak] * 1e9) if sm else ["—"] * 4),
                          " / ".join(fmt(v, 4) for v in p) if p else "not implemented (paper: destabilises)"])
-        md += [f"### Table II analogue: the controllers on the true stage ({fmt(s.seconds, 3)} s standstill, "
-               "same disturbance realisation for each)", "",
+        md += [f"### Table II analogue: the controllers of the {main.label} study on the true stage "
+               f"({fmt(s.seconds, 3)} s standstill, same disturbance realisation for each)", "",
                md_table(["controller", "stable", "f_BW true [Hz]", "max |S_ii| true [dB] x / y", "J(P_o,C) (grid)",
                          "σx [nm]", "σy [nm]", "px [nm]", "py [nm]", "paper σx/σy/px/py"], rows, 4), ""]
         if "C_NP" in ev:
-            e = ev["C_NP"]
-            md += [f"- C_NP on the true stage: {'stable' if e.true_stable else 'unstable'} (paper: unstable, "
-                   f"|S| peaks ≈ 40 dB on the FRF); here max |S_ii| = {max(e.S_peak_true):.1f} dB.  "
-                   + ("The pattern **does not hold** in this simulation: the robust-stability test on P_dyn "
-                      "fails, but the true stage happens to be a benign member of the set."
-                      if e.true_stable else "The pattern **holds**.")]
+            md += _np_text(main, ev["C_NP"], cmp_)
         if "C_exp" in sims and "C_RP" in sims:
             a, b = sims["C_exp"].sigma, sims["C_RP"].sigma
             r = a / b
@@ -167,25 +247,26 @@ def run(ctx: CaseContext) -> Section:
         md += [""]
     # ---- figures
     try:
-        if res.exp is not None and res.ident is not None:
+        if res.exp is not None and main is not None and main.ident is not None:
             env = None
-            if res.P_dyn is not None:
+            if main.P_dyn is not None:
                 try:
                     from uncertainty.envelopes import envelopes
                     om_e = 2 * np.pi * np.geomspace(1.0, 1240.0, 80 if not ctx.full else 200)
-                    env = [envelopes(res.P_sta, om_e), envelopes(res.P_dyn, om_e)]
+                    env = [envelopes(main.P_sta, om_e), envelopes(main.P_dyn, om_e)]
                 except Exception as ex:      # a figure must not sink the case; say so
                     ctx.log(f"envelopes skipped: {ex}")
                     md += [f"(Model-set envelopes not drawn: {type(ex).__name__}: {ex}.)", ""]
+            other = cmp_.ident.model if cmp_ is not None and cmp_.ident is not None else None
             figures.append(fig_frf_model(ctx.figure_path("wafer_fig12_frf_model.png"), res.exp.frf,
-                                         res.ident.model, P_true * U, env))
-        if res.validation is not None:
-            figures.append(fig_gamma(ctx.figure_path("wafer_fig13_gamma.png"), res.validation, res.overbound, DT))
+                                         main.ident.model, P_true_um, env, P_other=other,
+                                         labels=(main.label, cmp_.label if cmp_ else "")))
+        if main is not None and main.validation is not None:
+            figures.append(fig_gamma(ctx.figure_path("wafer_fig13_gamma.png"), main.validation, main.overbound, DT))
         if ev:
             figures.append(fig_controllers(ctx.figure_path("wafer_fig15_controllers.png"), ev))
-            if res.ident is not None:
-                figures.append(fig_sensitivities(ctx.figure_path("wafer_fig17_sensitivities.png"), ev,
-                                                 res.ident.model, res.exp.frf))
+            figures.append(fig_sensitivities(ctx.figure_path("wafer_fig17_sensitivities.png"), ev,
+                                             main.ident.model, res.exp.frf))
         if sims:
             figures += list(fig_errors(ctx.figure_path("wafer_fig18_errors.png"),
                                        ctx.figure_path("wafer_fig19_cps.png"), sims))
@@ -193,10 +274,57 @@ def run(ctx: CaseContext) -> Section:
         ctx.log(f"figure failed: {ex}")
         md += [f"(A figure failed: {type(ex).__name__}: {ex}.)", ""]
     md += ["Seconds per step: " + ", ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()) + "."]
-    if res.dk is not None:
-        red = res.reduction
-        md += ["", f"Skewed-μ D-K ({res.dk.stop_reason}; D-K plant reduced from {red.original_order} to "
-               f"{red.order} states by balanced truncation, relative error {red.relative_error:.2g}): "
-               + "; ".join(f"iteration {h.iteration}: α = {h.alpha:.4g}" for h in res.dk.history) + "."]
+    for st in res.studies:
+        if st.dk is not None:
+            red = st.reduction
+            md += ["", f"Skewed-μ D-K, {st.label} ({st.dk.stop_reason}; D-K plant reduced from {red.original_order} "
+                   f"to {red.order} states by balanced truncation, relative error {red.relative_error:.2g}): "
+                   + "; ".join(f"iteration {h.iteration}: α = {h.alpha:.4g}" for h in st.dk.history) + "."]
     return Section(title="Wafer stage: identification for robust control (Oomen et al. 2014)",
                    markdown="\n".join(md), figures=tuple(figures))
+
+
+def _true_off(P_true_um) -> float:
+    """The true stage's off-diagonal gain below 10 Hz [µm/N] (flat there: the resonances' static part)."""
+    from synthesis.lti import freqresp
+
+    return float(np.abs(freqresp(P_true_um, np.array([2 * np.pi * 2.0]))[0, 0, 1]))
+
+
+def _rs_word(r) -> str:
+    """Robust stability of a controller for a model set, from its worst-case-performance result."""
+    if r is None:
+        return "not evaluated"
+    if r.robustly_stable is True:
+        return "robustly stable (μ upper bound of M11 < 1 on the grid)"
+    if r.robustly_stable is False:
+        return "not robustly stable (a destabilising member found: μ lower bound ≥ 1)"
+    return "robust stability not proven (μ bounds straddle 1)"
+
+
+def _np_text(main, e, cmp_) -> list[str]:
+    """C_NP on the true stage, with the margin by which the true stage stays where C_NP is stable."""
+    out = [f"- C_NP on the true stage: {'stable' if e.true_stable else 'unstable'} (paper: unstable, |S| peaks "
+           f"≈ 40 dB on the FRF); here max |S_ii| = {max(e.S_peak_true):.1f} dB.  "
+           + ("The paper's outcome **does not hold** in this simulation (the simulation is not tuned to force it)."
+              if e.true_stable else "The paper's outcome **holds**.")
+           + f"  C_NP for P_sta: {_rs_word(e.rs_sta)}; for P_dyn: {_rs_word(e.rs_dyn)}."]
+    m = main.np_margin
+    if m is not None:
+        out += [f"  Why it is stable: the model set contains plants C_NP does not stabilise only if some "
+                f"‖Δ‖ ≤ sup γ = {m.gamma:.3g} reaches the boundary (C_NP stabilises every ‖Δ‖∞ < {m.rs_radius:.3g} "
+                f"= 1/max σ̄(M11)); the true stage is one particular member, Δ_o (‖Δ_o‖∞ = {m.delta_true:.3g} on "
+                f"2000 frequencies 0.5 Hz–Nyquist, reproducing the true stage to {m.residual:.1e}), and along its "
+                f"own direction max_ω ρ(M11 Δ_o) = {1 / m.margin:.3g} (at {m.peak_hz:.1f} Hz).  So C_NP stabilises "
+                f"every P(k Δ_o), 0 ≤ k ≤ {m.margin:.3g}: the true stage lies inside the region where C_NP is "
+                f"stable **by a factor {m.margin:.3g}** (the cruder small-gain test along Δ_o, "
+                f"1/max σ̄(M11) σ̄(Δ_o), gives {m.small_gain:.3g}).  Whether a nominal design survives on the "
+                "machine depends on the direction of the true model error, which the data do not give; the "
+                "paper's stage had it the destabilising way, the simulated stage does not — a property of the "
+                "stage, which is why the guarantee comes from the model set, not from the nominal model."]
+    if cmp_ is not None and cmp_.np_margin is not None and "C_NP" in cmp_.controllers:
+        mc, ec = cmp_.np_margin, cmp_.controllers["C_NP"]
+        out += [f"  With the {cmp_.label} model: C_NP {'stable' if ec.true_stable else 'unstable'} on the true "
+                f"stage, margin along Δ_o {mc.margin:.3g}; for P_sta {_rs_word(ec.rs_sta)}, for P_dyn "
+                f"{_rs_word(ec.rs_dyn)}."]
+    return out

@@ -20,8 +20,9 @@ def _plt():
     return plt
 
 
-def fig_frf_model(path, frf, P_hat, P_true_um, env=None):
-    """Fig. 12/14 analogue: |P̂_o| (dots), |P̂| (line), the true |P_o| (grey), optional envelopes."""
+def fig_frf_model(path, frf, P_hat, P_true_um, env=None, P_other=None, labels=("P̂", "other model")):
+    """Fig. 12/14 analogue: |P̂_o| (dots), |P̂| (line), the true |P_o| (grey), optional envelopes of
+    ``P̂``'s sets, and optionally a second model (dashed) for comparison; ``labels`` name the two."""
     plt = _plt()
     if env is not None:
         from uncertainty.envelopes import plot_envelopes
@@ -33,16 +34,20 @@ def fig_frf_model(path, frf, P_hat, P_true_um, env=None):
     f = om / 2 / np.pi
     dense = 2 * np.pi * np.geomspace(f[0], FS / 2 * 0.999, 1500)
     Pm, Pt = np.abs(freqresp(P_hat, dense)), np.abs(freqresp(P_true_um, dense))
+    Po = np.abs(freqresp(P_other, dense)) if P_other is not None else None
     for i in range(2):
         for j in range(2):
             ax = axes[i, j]
             ax.loglog(f, np.abs(frf.P.data[:, i, j]), ".", ms=3, color="k", label="FRF estimate")
-            ax.loglog(dense / 2 / np.pi, Pm[:, i, j], "-", color="tab:blue", label="P̂ (8th order)")
+            ax.loglog(dense / 2 / np.pi, Pm[:, i, j], "-", color="tab:blue", label=f"P̂, {labels[0]}")
+            if Po is not None:
+                ax.loglog(dense / 2 / np.pi, Po[:, i, j], "--", color="tab:red", lw=0.9, label=f"P̂, {labels[1]}")
             ax.loglog(dense / 2 / np.pi, Pt[:, i, j], "-", color="0.6", lw=0.8, label="true stage")
             ax.set_title(f"P[{'xy'[i]}{'xy'[j]}]  [µm/N]")
             # envelope minima reach 0 where a member has a zero: keep the axis on the data
             lo = max(np.abs(frf.P.data[:, i, j]).min(), Pt[:, i, j].min()) / 30
-            ax.set_ylim(lo, 30 * max(np.abs(frf.P.data[:, i, j]).max(), Pm[:, i, j].max()))
+            top = max(np.abs(frf.P.data[:, i, j]).max(), Pm[:, i, j].max(), Po[:, i, j].max() if Po is not None else 0)
+            ax.set_ylim(lo, 30 * top)
             ax.grid(True, which="both", alpha=0.3)
     axes[1, 0].set_xlabel("frequency [Hz]")
     axes[1, 1].set_xlabel("frequency [Hz]")
