@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .arguments import as_int, as_positive
+
 __all__ = ["Check", "Certificate", "CertificateError", "rounding_tolerance"]
 
 _EPS = float(np.finfo(float).eps)
@@ -34,8 +36,8 @@ def rounding_tolerance(scale, cond=1.0, size: int = 1, *, safety: float = 10.0):
     of the bounds (10: the bounds are attained only up to small factors).  Works on arrays (one
     tolerance per frequency).
     """
-    if safety <= 0 or size < 1:
-        raise ValueError(f"rounding_tolerance: need safety > 0 and size >= 1, got {safety}, {size}")
+    safety = as_positive(safety, "rounding_tolerance: safety")
+    size = as_int(size, "rounding_tolerance: size", minimum=1)
     return safety * size * _EPS * np.asarray(cond, float) * np.asarray(scale, float)
 
 

@@ -37,5 +37,9 @@ def test_rounding_tolerance_formula_and_errors():
     tol = rounding_tolerance(np.array([1.0, 2.0]), np.array([1.0, 10.0]), 3, safety=1.0)
     np.testing.assert_allclose(tol, 3 * eps * np.array([1.0, 20.0]))
     assert response_condition(control.ss([], [], [], np.eye(2)), np.array([1.0])) == pytest.approx(1.0)
-    with pytest.raises(ValueError, match="safety"):
+    with pytest.raises(ValueError, match="rounding_tolerance: size"):
         rounding_tolerance(1.0, 1.0, 0)
+    with pytest.raises(ValueError, match="rounding_tolerance: size"):
+        rounding_tolerance(1.0, 1.0, 2.5)
+    with pytest.raises(ValueError, match="rounding_tolerance: safety"):
+        rounding_tolerance(1.0, 1.0, 2, safety=np.nan)
