@@ -139,12 +139,12 @@ def run(ctx: CaseContext) -> Section:
         if cmp_ is not None and cmp_.ident is not None:
             from synthesis.lti import poles
             pf = poles(cmp_.ident.model)
-            unst = pf[np.abs(pf) > 1]
+            unst = pf[(np.abs(pf) > 1) & (pf.imag >= 0)]       # one of each conjugate pair
             if unst.size:
-                md += [f"- Without fixed poles the model has {unst.size} pole(s) outside the unit circle "
-                       f"(|z| = {', '.join(f'{abs(p):.5f}' for p in unst)}, "
-                       f"{', '.join(f'{abs(np.angle(p)) / DT / 2 / np.pi:.1f}' for p in unst)} Hz) where the stage "
-                       "has its rigid-body double integrators; the control-relevant criterion hardly sees it "
+                where = ", ".join(f"|z| = {abs(p):.5f} at {abs(np.angle(p)) / DT / 2 / np.pi:.1f} Hz"
+                                  + (" (a real pole)" if p.imag == 0 else " (a complex pair)") for p in unst)
+                md += [f"- Without fixed poles the model has {int(np.sum(np.abs(pf) > 1))} pole(s) outside the "
+                       f"unit circle ({where}) where the stage has its rigid-body double integrators; the control-relevant criterion hardly sees it "
                        "(C_exp stabilises both), but the model is not physical below ~10 Hz."]
         md += [""]
     if main is not None and main.overbound is not None:
