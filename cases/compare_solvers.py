@@ -144,7 +144,7 @@ def _figure(ctx: CaseContext, sweep_rows) -> str:
     n = [r[0] for r in sweep_rows]
     fig, ax = plt.subplots(figsize=(5, 3.5))
     ax.loglog(n, [r[5] for r in sweep_rows], "o-", label="LMI (cvxpy + Clarabel)")
-    ax.loglog(n, [r[6] for r in sweep_rows], "s-", label="Riccati (SLICOT SB10AD)")
+    ax.loglog(n, [r[6] for r in sweep_rows], "s-", label="Riccati (hinfsyn: existence-test bisection)")
     ax.set_xlabel("plant states n")
     ax.set_ylabel("seconds")
     ax.set_title("H∞ synthesis time")

@@ -35,12 +35,7 @@ def _realisation(name: str) -> control.StateSpace:
     return control.similarity_transform(P, np.diag(10.0 ** rng.uniform(-2, 2, P.nstates)))
 
 
-_TF_TARGET = pytest.mark.xfail(strict=True, reason="target μ ≤ 1.0189 after 3 iterations; measured 1.01953 on the "
-                                                    "tf-built realisation (iteration 2: 1.02499; a D-fit of the same "
-                                                    "log-Chebyshev error but another shape than the one reaching 1.01826)")
-
-
-@pytest.mark.parametrize("name", [pytest.param("tf-minreal", marks=_TF_TARGET), "similarity", "rescaled"])
+@pytest.mark.parametrize("name", ["tf-minreal", "similarity", "rescaled"])
 def test_distillation_three_iterations_in_other_realisations(name):
     """slow (~10 s each): the reference realisation is test_dk's; the same targets here."""
     _, nm, nc, bs = distillation_plant()

@@ -5,9 +5,9 @@ Each iteration alternates three swappable steps (plain callables, as in dkpy):
 
 * **K-step** ``k_step(Ps, nmeas, ncon) -> (K, gamma)``: an H∞ controller for the *scaled* plant
   ``Ps = diag(D_l, I) P diag(D_r⁻¹, I)``; ``gamma = ‖D_l F_l(P, K) D_r⁻¹‖∞``.  Built-ins:
-  ``"riccati"`` (SLICOT SB10AD in its bisection mode, see :func:`sb10ad_k_step`), ``"lmi"`` and
-  ``"hinfsyn-riccati"`` (``synthesis.hinf.hinfsyn`` with that method, warm-started from the
-  previous iteration's bracket).  The loop never goes backwards (:mod:`synthesis.dk.kstep`): the
+  ``"hinfsyn-riccati"`` (``musyn``'s default: ``synthesis.hinf.hinfsyn``'s proven γ-bracket,
+  warm-started from the previous iteration's bracket), ``"riccati"`` (SLICOT SB10AD in its bisection
+  mode, see :func:`sb10ad_k_step`; ``skewed_musyn``'s default) and ``"lmi"``.  The loop never goes backwards (:mod:`synthesis.dk.kstep`): the
   synthesis runs on a minimal, balanced realization of ``Ps`` (and on ``Ps`` as built when that does
   not win), the controller in hand is measured on the same ``Ps``, and the better is kept.
 * **D-step** ``d_step(N, blocks) -> MuBounds``: the μ upper bound of the closed loop

@@ -33,7 +33,7 @@ def stop_rule(value, prev, tol, stop_on_increase, name, it) -> str | None:
 
 
 def musyn(P, blocks, nmeas: int, ncon: int, omega=None, *, max_iter: int = 10, tol: float = 1e-3,
-          k_step: str | Callable = "riccati", d_step: str | Callable = "fast",
+          k_step: str | Callable = "hinfsyn-riccati", d_step: str | Callable = "fast",
           d_fit: Callable | None = None, max_order: int = 4, fit_weighting="uniform", fit_factor: int = 4,
           check_factor: int = 10, check_method: str = "fast", stop_on_increase: bool = True,
           relaxation: float = 1.0, search: int = 0, search_tie: bool = False, mixed: bool = True,

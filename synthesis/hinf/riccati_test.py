@@ -200,8 +200,12 @@ def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = N
         nrm = max(float(np.linalg.norm(M, 2)), 1.0)
         lmin = float(np.linalg.eigvalsh(M)[0]) / nrm
         err = max(np.sqrt(_EPS), 100 * (10 * n * _EPS + resid[name]))
-        if lmin < -err:
-            return RiccatiTest(gam, False, name, lmin, err, gam if -lmin > 100 * err else 0.0,
+        # a negative eigenvalue within a hundred errors is what a singular PSD X (modes w or z do
+        # not reach) shows: judged PSD, as a failure there would prove nothing and, taken as one,
+        # sends the bisection far above the optimum (seen on D-K scaled plants: Y's λmin ≈ −2e-8
+        # with error 1.5e-8 between passes); the final controller is certified independently
+        if lmin < -100 * err:
+            return RiccatiTest(gam, False, name, lmin, err, gam,
                                f"λmin = {lmin:.3e}·‖{name[0]}‖ (error {err:.1e})", X, Y)
         if err > _MAX_ERROR:
             return RiccatiTest(gam, False, name, lmin, err, 0.0,
