@@ -81,3 +81,15 @@ def test_performance_profile_by_hand():
     np.testing.assert_array_equal(rho, np.array([[2, 2, 0], [2, 2, 1], [3, 3, 1], [3, 3, 2], [3, 3, 2]]) / 4)
     with pytest.raises(ValueError, match="positive"):
         performance_ratios([[0.0, 1.0]])
+
+
+def test_regularised_ac12_riccati_climbs_to_a_certified_controller():
+    """AC12 regularised: the existence test passes at its rounding level (a nearly singular X∞/Y∞)
+    below the levels whose central controllers stabilise; the answer is the first certified level
+    above the bracket, with its gap to the proven bound stated (measured 0.0165059, gap 8.3 %)."""
+    P, ny, nu = load_plant("AC12")
+    Pe, ny_e, nu_e = regularized_plant(P, ny, nu, 1e-5)
+    r = hinfsyn(Pe, ny_e, nu_e, method="riccati")
+    assert r.certificate.passed and r.status == "suboptimal"
+    assert 0 < r.gamma_lower <= r.gamma and r.gap < 0.1
+    assert hinfnorm(lft_lower(Pe, r.K, ny_e, nu_e))[0] == pytest.approx(r.gamma, rel=1e-9)

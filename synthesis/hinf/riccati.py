@@ -115,6 +115,9 @@ def riccati_bracket(g: GeneralizedPlant, *, gtol: float = 1e-9, hint: tuple[floa
     return GammaBracket(lower=best if best is not None and best.bound > 0 else None, upper=hi_t, tests=count[0])
 
 
+_CLIMB = (3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0)  # relative levels above the bracket, tried in turn
+
+
 def central_controller(gn: GeneralizedPlant, gamma: float):
     """SLICOT SB10FD's central controller of the normalised continuous plant at ``gamma``
     (``None`` if SB10FD reports that ``gamma`` is not admissible)."""
@@ -167,16 +170,24 @@ def riccati_hinf(P_ss, g: GeneralizedPlant, *, gtol: float, gap_tol: float, t0: 
         levels = [lv for lv in levels if lv < gamma / c] + [max(gamma / c, hi)]
     # the bracket is tight (gtol): aim the controller at it, so that the answer does not depend on units
     search, attempts = LevelSearch(target=lb.value * (1 + max(10 * gtol, 3e-7))), []
-    for gam_c in levels:
-        Kn = central_controller(nrm.g, gam_c)
-        if Kn is None:
-            attempts.append((gam_c * c, "SB10FD refused"))
-            continue
-        cands = certify_normalized(nrm, Kn, P_ss, g, "hinf")
-        attempts += [(gam_c * c, cd.label, cd.achieved, cd.passed) for cd in cands]
-        search.offer(cands, gam_c * c)
-        if search.done:
-            break
+
+    def try_levels(lvls, until_certified: bool = False) -> None:
+        for gam_c in lvls:
+            Kn = central_controller(nrm.g, gam_c)
+            if Kn is None:
+                attempts.append((gam_c * c, "SB10FD refused"))
+                continue
+            cands = certify_normalized(nrm, Kn, P_ss, g, "hinf")
+            attempts.extend((gam_c * c, cd.label, cd.achieved, cd.passed) for cd in cands)
+            search.offer(cands, gam_c * c)
+            if search.done or (until_certified and search.best is not None and search.best.passed):
+                return
+
+    try_levels(levels)
+    if gamma is None and (search.best is None or not search.best.passed):
+        # a pass of the existence test judged at its rounding level (a nearly singular X∞ or Y∞)
+        # can sit below the levels whose central controllers stabilise: climb until one certifies
+        try_levels([hi * (1 + b) for b in _CLIMB], until_certified=True)
     info["controller_attempts"] = attempts
     best = search.best
     if best is None:
