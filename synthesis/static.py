@@ -23,6 +23,8 @@ from .sdp import solve_sdp
 
 __all__ = ["static_synthesis"]
 
+_SHRINK = (0.0, 1e-6, 1e-4, 1e-2)  # factors towards Dk = 0 tried when the D22 loop is ill-posed
+
 
 def static_synthesis(P_ss, g: GeneralizedPlant, norm: str, method: str, *, gap_tol: float, t0: float,
                      gamma: float | None = None, solver=None, solver_opts=None) -> SynthesisResult:
@@ -48,8 +50,20 @@ def static_synthesis(P_ss, g: GeneralizedPlant, norm: str, method: str, *, gap_t
                                   f"by D12 Dk D21 (residual {np.linalg.norm(res):.3g})")
         lb = LowerBound(float(np.linalg.norm(res)) if g.dt > 0 else 0.0, "least squares",
                         detail="smallest Frobenius norm of D11 + D12 Dk D21 (the optimum of a static plant)")
-    K = nrm.controller(ss_from_matrices(np.zeros((0, 0)), np.zeros((0, gn.ny)), np.zeros((gn.nu, 0)), Dk,
-                                        0.0 if nrm.bilinear_alpha is None else 0.0))
+    K = None
+    # the optimum can sit where the D22 loop is ill-posed (I + D22 Dk singular: attained only in the
+    # limit); a controller shrunk towards 0 by a small factor is then well posed and near-optimal
+    for shrink in _SHRINK:
+        try:
+            K = nrm.controller(ss_from_matrices(np.zeros((0, 0)), np.zeros((0, gn.ny)), np.zeros((gn.nu, 0)),
+                                                (1 - shrink) * Dk, 0.0))
+            info["shrink"] = shrink
+            break
+        except np.linalg.LinAlgError:
+            continue
+    if K is None:
+        raise ValueError("static plant: every near-optimal static controller makes the loop ill-posed "
+                         "(I − D22 K singular); the optimum is not attained by a well-posed controller")
     K = ss_from_matrices(K.A, K.B, K.C, K.D, g.dt)
     cd = synthesis_certificate(P_ss, g, K, norm)
     if K is None or not cd.passed:

@@ -268,3 +268,11 @@ def test_static_plant_parrott_optimum():
     Ps = control.ss([], [], [], np.array([[0.5, 1.0], [1.0, 0.0]]), 0.1)
     r2 = h2syn(Ps, 1, 1)
     assert r2.success and r2.gamma == pytest.approx(0.0, abs=1e-12)
+
+
+def test_static_plant_whose_optimum_needs_an_ill_posed_loop():
+    # D = ones: γ = |1 + Q| with Q = K (I − D22 K)^{-1} (D22 = 1), so the infimum 0 needs Q = −1,
+    # i.e. K → ∞; a well-posed controller near it is returned, and called suboptimal
+    res = hinfsyn(control.ss([], [], [], np.ones((3, 3))), 1, 1)
+    assert res.certificate.passed and res.status == "suboptimal" and not res.success
+    assert 0 < res.gamma < 1e-5 and res.gamma_lower <= res.gamma
