@@ -220,3 +220,20 @@ def test_monte_carlo_members_never_exceed_the_skewed_mu_bound(client, tmp_path):
     assert mc.samples == 2000 and mc.holds, mc
     assert mc.sampled_peak >= 0.99 * bound.J_wc_lower
     assert mc.sampled_peak <= bound.J_wc * (1 + 1e-6)
+
+
+def test_wire_round_trip_without_pickle():
+    from cases.sweep.wire import decode, encode
+
+    P = control.ss([[-1.0]], [[1.0, 2.0]], [[1.0], [3.0]], np.zeros((2, 2)), 0.1)
+    t = Task("m:f", "p", "hinf", "lmi", settings={"eps": 1e-5, "xs": [1, 2]}, data=(P, 1, 1))
+    kind, back = decode(encode(("run", t)))
+    assert kind == "run" and back == t and back.key == t.key
+    Q = back.data[0]
+    assert all(np.array_equal(getattr(Q, m), getattr(P, m)) for m in "ABCD") and Q.dt == 0.1
+    msg = {"H": np.arange(6).reshape(2, 3) * (1 + 2j), "blocks": (("complex", 1, 1),), "~k": 1, "inf": -np.inf}
+    got = decode(encode(msg))
+    assert got["H"].dtype == complex and np.array_equal(got["H"], msg["H"])
+    assert got["blocks"] == msg["blocks"] and got["~k"] == 1 and got["inf"] == -np.inf
+    with pytest.raises(TypeError, match="cannot send a function"):
+        encode(("run", lambda: 1))

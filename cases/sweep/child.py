@@ -7,10 +7,9 @@ one at a time, until the pipe closes:
 ``("import", module)``  → ``("ready",)``: import the row function's module before the clock starts;
 ``("run", task)``       → ``("ok", row, seconds)`` or ``("error", reason, traceback, seconds)``.
 
-A message is an 8-byte big-endian length followed by a pickle (written by cloudpickle, which
-also handles the lambdas python-control keeps inside some systems); both ends are this program's
-own processes.  The child ignores SIGINT (the parent decides what a Ctrl-C stops) and dies with its
-parent — by the kernel's parent-death signal on Linux, which reaches it even inside a C routine that
+A message is an 8-byte big-endian length followed by JSON (:mod:`cases.sweep.wire`: arrays,
+systems and tasks tagged; nothing is unpickled).  The child ignores SIGINT (the parent decides
+what a Ctrl-C stops) and dies with its parent — by the kernel's parent-death signal on Linux, which reaches it even inside a C routine that
 never returns to Python, and by a watchdog thread elsewhere — so a killed worker leaves no solver
 running behind it.
 """
@@ -21,7 +20,6 @@ import ctypes
 import ctypes.util
 import importlib
 import os
-import pickle
 import signal
 import struct
 import sys
@@ -29,11 +27,9 @@ import threading
 import time
 import traceback
 
-import cloudpickle
-
-# imported before the first request is answered, so that unpickling a task (numpy, python-control)
-# is not charged to the first task's time limit
-from cases.sweep.task import Task  # noqa: F401
+# imported before the first request is answered, so that decoding a task (numpy) is not charged
+# to the first task's time limit
+from cases.sweep.wire import decode, encode
 
 __all__ = ["send", "recv", "main"]
 
@@ -42,7 +38,7 @@ _HEADER = struct.Struct(">Q")
 
 def send(fh, msg) -> None:
     """Write one framed message to the binary file ``fh`` and flush it."""
-    payload = cloudpickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
+    payload = encode(msg)
     fh.write(_HEADER.pack(len(payload)) + payload)
     fh.flush()
 
@@ -57,7 +53,7 @@ def _read_exactly(fh, n: int) -> bytes:
 def recv(fh):
     """Read one framed message from ``fh``; ``EOFError`` when the other end is gone."""
     (n,) = _HEADER.unpack(_read_exactly(fh, _HEADER.size))
-    return pickle.loads(_read_exactly(fh, n))
+    return decode(_read_exactly(fh, n))
 
 
 def _watch_parent(ppid: int) -> None:
