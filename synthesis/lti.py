@@ -49,6 +49,7 @@ __all__ = [
     "response_condition",
     "conjugate_groups",
     "frequency_points",
+    "pole_band",
     "validate_omega",
     "dense_grid",
     "poles",
@@ -374,6 +375,26 @@ def dense_grid(omega, factor: int = 10, name: str = "omega") -> np.ndarray:
         seg = np.where(geo, a[:, None] * (b / np.where(a > 0, a, 1))[:, None] ** t[None],
                        a[:, None] + (b - a)[:, None] * t[None])
     return np.r_[seg.ravel(), omega[-1]]
+
+
+def pole_band(p: np.ndarray, dt: float = 0.0, *, empty: tuple[float, float] = (1e-3, 1e3),
+              margin: float = 100.0) -> tuple[np.ndarray, float, float]:
+    """``(wn, lo, hi)``: the natural frequencies ``wn`` (rad/s) of the poles ``p`` (``|p|``, or
+    ``|log p| / dt`` for a discrete system; zero and non-finite ones dropped) and the band
+    ``[min wn / margin, max wn · margin]`` they span, capped at Nyquist ``π/dt`` (then ``lo`` at most
+    a decade below it) and floored at 1e-12; ``empty`` is the band when no pole gives one."""
+    p = np.asarray(p).ravel()
+    if dt and dt > 0:
+        wn = np.abs(np.log(p[np.abs(p) > 0].astype(complex))) / dt
+    else:
+        wn = np.abs(p)
+    wn = wn[np.isfinite(wn) & (wn > 0)]
+    lo = max(float(wn.min()) / margin if wn.size else empty[0], 1e-12)
+    hi = float(wn.max()) * margin if wn.size else empty[1]
+    if dt and dt > 0:
+        hi = min(hi, np.pi / dt)
+        lo = min(lo, hi / 10)
+    return wn, lo, hi
 
 
 def frequency_points(omega, dt: float = 0.0) -> np.ndarray:

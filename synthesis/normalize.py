@@ -36,7 +36,7 @@ import numpy as np
 from .lti import (GeneralizedPlant, balance, bilinear_to_continuous, bilinear_to_discrete, partition,
                   ss_from_matrices)
 
-__all__ = ["NormalizedPlant", "normalize_plant", "rank_tolerance", "DATA_SCALE"]
+__all__ = ["NormalizedPlant", "normalize_plant", "rank_tolerance", "DATA_SCALE", "retry_splits"]
 
 
 def rank_tolerance(M: np.ndarray) -> float:
@@ -122,6 +122,17 @@ def _io_maps(g: GeneralizedPlant, orthonormal: bool) -> tuple[np.ndarray, np.nda
 
 
 DATA_SCALE = "data"
+
+_SPLITS = (10.0, 0.1, 100.0, 0.01)
+_SPLIT_MAX_ORDER = 12
+
+
+def retry_splits(n: int) -> tuple[float, ...]:
+    """The performance splits (``split`` of :func:`normalize_plant`) an SDP-based method tries in
+    turn while its answer is not proven optimal: ``1`` first, then ``10, 0.1, 100, 0.01`` for
+    plants of order ``n ≤ 12`` (the same problem; an interior-point solver's accuracy on the
+    controller reconstruction differs by orders of magnitude between splits)."""
+    return (1.0,) + (_SPLITS if n <= _SPLIT_MAX_ORDER else ())
 
 
 def _sides(g: GeneralizedPlant) -> tuple[float, float]:

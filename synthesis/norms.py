@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg as sla
 import slycot
 
-from .lti import as_ss, balance, freqresp, is_discrete, is_stable, poles, ss_data, stable_beyond_rounding
+from .lti import as_ss, balance, freqresp, is_discrete, is_stable, pole_band, poles, ss_data, stable_beyond_rounding
 
 __all__ = ["hinfnorm", "h2norm", "hinfnorm_grid", "sigma_max"]
 
@@ -102,18 +102,8 @@ def _sweep_peak(sys, per_decade: int = 200) -> tuple[float, float]:
     """Largest σ̄ over a pole-adapted log grid, refined locally (a certified lower bound of ‖G‖∞)."""
     p = poles(sys)
     disc = is_discrete(sys)
-    if disc:
-        wn = np.abs(np.log(p[np.abs(p) > 0].astype(complex))) / sys.dt if p.size else np.ones(1)
-        top = np.pi / sys.dt
-    else:
-        wn = np.abs(p)
-        top = None
-    wn = wn[np.isfinite(wn) & (wn > 0)]
-    lo = max(float(wn.min()) / 100 if wn.size else 1e-3, 1e-12)
-    hi = float(wn.max()) * 100 if wn.size else 1e3
-    if top is not None:
-        hi = min(hi, top)
-        lo = min(lo, hi / 10)
+    top = np.pi / sys.dt if disc else None
+    wn, lo, hi = pole_band(p, sys.dt if disc else 0.0)
     n_grid = int(max(400, per_decade * np.log10(hi / lo)))
     omega = np.unique(np.r_[0.0, np.logspace(np.log10(lo), np.log10(hi), n_grid), wn[wn <= hi],
                             np.abs(p.imag) if not disc else [], [top] if top else []])

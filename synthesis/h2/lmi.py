@@ -14,6 +14,7 @@ The lower bound is the closed-form optimum of :mod:`synthesis.h2.optimum` on reg
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import cvxpy as cp
@@ -24,7 +25,7 @@ from ..certificate import Certificate, Check
 from ..candidates import LevelSearch, certify_normalized
 from ..lmi import LmiVariables, lmi_variables, reconstruct_controller, sym
 from ..lti import GeneralizedPlant, ss_from_matrices
-from ..normalize import DATA_SCALE, NormalizedPlant, normalize_plant
+from ..normalize import DATA_SCALE, NormalizedPlant, normalize_plant, retry_splits
 from ..result import LowerBound, SynthesisResult, make_result
 from ..sdp import solve_sdp
 from .optimum import h2_optimum
@@ -33,8 +34,6 @@ __all__ = ["h2_lmi_constraints", "lmi_h2", "h2_lower_bound"]
 
 _BACKOFFS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 _REGULARISATION = 1e-3
-_SPLITS = (10.0, 0.1, 100.0, 0.01)  # factors on the performance split of the normalisation, tried in turn
-_SPLIT_MAX_ORDER = 12
 
 
 def h2_lmi_constraints(v: LmiVariables, discrete: bool, W: cp.Variable) -> list:
@@ -182,9 +181,9 @@ def lmi_h2(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gap_tol: float, t0
     def proven(best) -> bool:
         return best is not None and best[0].passed and best[0].achieved <= lb.value * (1 + gap_tol)
 
-    # the performance split s_w / s_z of the normalisation does not change the problem but does change
-    # how accurately the solver's point reconstructs: other splits are tried while not proven optimal
-    for delta, split in [(d, sp) for d in forms for sp in (1.0,) + (_SPLITS if g.nx <= _SPLIT_MAX_ORDER else ())]:
+    # other performance splits while not proven optimal; the shift form only when the δ form gave
+    # no certified controller
+    for delta, split in itertools.product(forms, retry_splits(g.nx)):
         if proven(best) or (split == 1.0 and best is not None and best[0].passed):
             break
         scale = c

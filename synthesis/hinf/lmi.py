@@ -29,7 +29,7 @@ from ..assumptions import AssumptionError, check_boundary_zeros, check_rank_cond
 from ..certificate import Certificate, Check
 from ..lmi import LmiVariables, PoleRegion, lmi_variables, reconstruct_controller
 from ..lti import GeneralizedPlant
-from ..normalize import DATA_SCALE, NormalizedPlant, normalize_plant
+from ..normalize import DATA_SCALE, NormalizedPlant, normalize_plant, retry_splits
 from ..result import LowerBound, SynthesisResult, make_result
 from ..sdp import SolveRecord, solve_sdp
 from ..status import INFEASIBLE, OPTIMAL
@@ -47,7 +47,6 @@ _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3)
 _REGULARISATION = 1e-3  # ε of the regularised plant that only sets the γ-normalisation
 # the full SGC LMI (size 2n + nw + nz, ~n² variables) is a fallback route only for small plants
 _SGC_MAX_ORDER = 12
-_SPLITS = (10.0, 0.1, 100.0, 0.01)
 
 
 @dataclass(frozen=True)
@@ -302,10 +301,8 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     controller is still reconstructed in the bilinear coordinate, which shares the state
     coordinates).
 
-    An answer that is not proven within ``gap_tol`` is tried again, for plants of order at most
-    ``_SGC_MAX_ORDER``, with the performance split ``s_w / s_z`` of the normalisation moved by
-    ``_SPLITS`` (the same problem; the solver's accuracy on the reconstruction differs by orders of
-    magnitude between splits); the best certified answer is kept.
+    An answer that is not proven within ``gap_tol`` is tried again with the performance splits of
+    :func:`synthesis.normalize.retry_splits`; the best certified answer is kept.
     """
     if discrete not in ("bilinear", "z"):
         raise ValueError(f"discrete must be 'bilinear' or 'z', got {discrete!r}")
@@ -314,7 +311,7 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     regular = _is_regular(g, nrm0.g, g.dt > 0)
     c, bracket = _gamma_scale(g, regular)
     best, tries = None, []
-    for split in (1.0,) + (_SPLITS if g.nx <= _SGC_MAX_ORDER else ()):
+    for split in retry_splits(g.nx):
         res = _lmi_hinf_split(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol,
                               t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, split=split)
         tries.append({"split": split, "gamma": res.gamma, "status": res.status})

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lti import GeneralizedPlant, freqresp
+from ..lti import GeneralizedPlant, frequency_points, freqresp, pole_band
 
 __all__ = ["pointwise_parrott", "pointwise_parrott_bound"]
 
@@ -54,20 +54,10 @@ def pointwise_parrott_bound(g: GeneralizedPlant, n_grid: int = 200) -> tuple[flo
     """``(sup_ω bound, ω at the sup)`` over a grid spanning the plant's poles (two decades beyond
     each side, up to Nyquist for discrete plants), refined around the largest value."""
     lam = np.linalg.eigvals(g.A) if g.nx else np.zeros(0)
-    if g.dt > 0:
-        mag = np.abs(np.log(lam[np.abs(lam) > 0].astype(complex))) / g.dt if lam.size else np.ones(1)
-        top = np.pi / g.dt
-    else:
-        mag, top = np.abs(lam), None
-    mag = mag[np.isfinite(mag) & (mag > 0)]
-    lo = max(float(mag.min()) / 100 if mag.size else 1e-2, 1e-12)
-    hi = float(mag.max()) * 100 if mag.size else 1e2
-    if top is not None:
-        hi = min(hi, top)
-        lo = min(lo, hi / 10)
+    _, lo, hi = pole_band(lam, g.dt, empty=(1e-2, 1e2))
     omega = np.unique(np.r_[0.0, np.geomspace(lo, hi, n_grid)])
     # poles on the stability boundary make P infinite there: keep the grid off them
-    pts = np.exp(1j * omega * g.dt) if g.dt > 0 else 1j * omega
+    pts = frequency_points(omega, g.dt)
     if lam.size:
         dist = np.min(np.abs(pts[:, None] - lam[None, :]), axis=1)
         omega = omega[dist > 1e-9 * np.maximum(np.abs(pts), 1.0)]
