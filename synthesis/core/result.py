@@ -43,7 +43,9 @@ class LowerBound:
 
     ``method``: ``"riccati test"`` (the existence conditions fail at ``value``), ``"lmi dual"``
     (a dual-feasible point of the γ-minimisation, weak duality), ``"h2 riccati"`` (the analytic
-    H2 optimum from the two Riccati solutions), ``"parrott"`` (Parrott's theorem at a point of the
+    H2 optimum from the two Riccati solutions), ``"full information test"`` / ``"full control test"``
+    (the existence test of that relaxation fails at ``value``: a singular plant's Riccati-type
+    bound, :mod:`synthesis.hinf.relaxation_bound`), ``"parrott"`` (Parrott's theorem at a point of the
     frequency axis, at infinity, inside the unstable region or at an unstable zero: the part of the
     closed loop there that no controller changes), or ``"none"``.  ``bounds`` says what is bounded (the optimum over all
     stabilising controllers, or the constrained LMI as posed).  ``evidence`` is the record the

@@ -138,12 +138,23 @@ def boundary_zeros(A, B, C, D, dt: float, tol: float = 1e-10) -> np.ndarray:
     return z[on]
 
 
-def check_rank_conditions(g: GeneralizedPlant, bilinear: bool = False) -> None:
+def _sides(side: str | None) -> tuple[bool, bool]:
+    """Which of the control (``D12``, P12) and measurement (``D21``, P21) sides a check covers."""
+    if side not in (None, "control", "measurement"):
+        raise ValueError(f"side must be None, 'control' or 'measurement', got {side!r}")
+    return side in (None, "control"), side in (None, "measurement")
+
+
+def check_rank_conditions(g: GeneralizedPlant, bilinear: bool = False, side: str | None = None) -> None:
     """(A2): ``D12`` full column rank and ``D21`` full row rank, judged on normalised data (ranks
     relative to the largest singular value).  ``bilinear``: ``g`` is the bilinear image of a
-    discrete plant, whose ``D12`` loses rank exactly when the plant's ``P12`` has a zero at ``z = −1``."""
+    discrete plant, whose ``D12`` loses rank exactly when the plant's ``P12`` has a zero at ``z = −1``.
+    ``side``: ``"control"`` checks ``D12`` only, ``"measurement"`` ``D21`` only (default both)."""
     where = " of the bilinear image (a zero of P12 at z = -1)" if bilinear else ""
-    for name, M, need, what in (("D12", g.D12, g.nu, f"ncon={g.nu}"), ("D21", g.D21, g.ny, f"nmeas={g.ny}")):
+    control_side, measurement_side = _sides(side)
+    checks = [("D12", g.D12, g.nu, f"ncon={g.nu}")] if control_side else []
+    checks += [("D21", g.D21, g.ny, f"nmeas={g.ny}")] if measurement_side else []
+    for name, M, need, what in checks:
         r = numerical_rank(M, rtol=SQRT_EPS, scale=max(1.0, float(np.linalg.norm(M, 2)) if M.size else 0.0))
         if r < need:
             role = ("the control input is not fully penalized" if name == "D12"
@@ -154,14 +165,16 @@ def check_rank_conditions(g: GeneralizedPlant, bilinear: bool = False) -> None:
                 "the Riccati method cannot solve it — use method='lmi'")
 
 
-def check_boundary_zeros(g: GeneralizedPlant) -> None:
+def check_boundary_zeros(g: GeneralizedPlant, side: str | None = None) -> None:
     """(A3)/(A4): no zero of ``P12`` or ``P21`` on the stability boundary.  ``g`` should be
     balanced (:func:`synthesis.fullorder.normalize.normalize_plant`): the distance of a zero to the boundary
-    is judged relative to ``‖A‖``, which a badly scaled realisation inflates."""
-    for name, zs in (
-        ("(A3) P12 = (A, B2, C1, D12)", boundary_zeros(g.A, g.B2, g.C1, g.D12, g.dt)),
-        ("(A4) P21 = (A, B1, C2, D21)", boundary_zeros(g.A, g.B1, g.C2, g.D21, g.dt)),
-    ):
+    is judged relative to ``‖A‖``, which a badly scaled realisation inflates.  ``side`` as in
+    :func:`check_rank_conditions`: ``"control"`` checks (A3) only, ``"measurement"`` (A4) only."""
+    control_side, measurement_side = _sides(side)
+    pencils = [("(A3) P12 = (A, B2, C1, D12)", (g.A, g.B2, g.C1, g.D12))] if control_side else []
+    pencils += [("(A4) P21 = (A, B1, C2, D21)", (g.A, g.B1, g.C2, g.D21))] if measurement_side else []
+    for name, data in pencils:
+        zs = boundary_zeros(*data, g.dt)
         if zs.size:
             w = np.angle(zs) / g.dt if g.dt > 0 else zs.imag
             raise AssumptionError(

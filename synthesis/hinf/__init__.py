@@ -3,6 +3,8 @@
 from .bisect import bisect_gamma
 from .hinfsyn import hinfsyn, plant_of
 from .riccati import GammaBracket, riccati_bracket
-from .existence import RiccatiTest, parrott_bound, riccati_test
+from .existence import RiccatiTest, full_information_test, parrott_bound, riccati_test
+from .relaxation_bound import RelaxationBound, relaxation_bound
 
-__all__ = ["hinfsyn", "bisect_gamma", "plant_of", "RiccatiTest", "riccati_test", "parrott_bound", "GammaBracket", "riccati_bracket"]
+__all__ = ["hinfsyn", "bisect_gamma", "plant_of", "RiccatiTest", "riccati_test", "full_information_test", "parrott_bound",
+           "RelaxationBound", "relaxation_bound", "GammaBracket", "riccati_bracket"]

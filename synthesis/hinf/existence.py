@@ -42,7 +42,7 @@ from ..core.numerics import EPS
 from ..lti import GeneralizedPlant
 from .pointwise_bound import pointwise_parrott
 
-__all__ = ["RiccatiTest", "riccati_test", "parrott_bound"]
+__all__ = ["RiccatiTest", "riccati_test", "full_information_test", "parrott_bound"]
 
 # a condition judged with a larger error is undecided: neither a pass nor a proven failure
 _MAX_ERROR = 1e-6
@@ -87,9 +87,16 @@ def parrott_bound(g: GeneralizedPlant) -> float:
     feedthrough ``D11 + D12 Dk D21`` smaller (Parrott's theorem), so no norm below it is reachable."""
     if g.D11.size == 0:
         return 0.0
-    Pz = np.eye(g.nz) - g.D12 @ np.linalg.pinv(g.D12)
     Pw = np.eye(g.nw) - np.linalg.pinv(g.D21) @ g.D21
-    return float(max(np.linalg.norm(Pz @ g.D11, 2), np.linalg.norm(g.D11 @ Pw, 2)))
+    return max(_control_parrott(g), float(np.linalg.norm(g.D11 @ Pw, 2)))
+
+
+def _control_parrott(g: GeneralizedPlant) -> float:
+    """``σ̄((I − D12 D12⁺) D11)``: the part of the feedthrough no control input reaches."""
+    if g.D11.size == 0:
+        return 0.0
+    Pz = np.eye(g.nz) - g.D12 @ np.linalg.pinv(g.D12)
+    return float(np.linalg.norm(Pz @ g.D11, 2))
 
 
 def _axis_evidence(g: GeneralizedPlant, A, B, Q, R, S) -> tuple[float, str]:
@@ -162,6 +169,78 @@ def _riccati(A, B, Q, R, S):
     return best[0], best[1], ""
 
 
+def _x_equation(g: GeneralizedPlant, gam: float) -> tuple:
+    """``(A, B, Q, R, S)`` of the X∞ equation of condition (ii), in ``w̃ = γ w``: in these
+    coordinates the indefinite ``R`` is −I ⊕ I up to ``D11/γ`` terms, so the pencil stays well scaled
+    for large γ, and the Riccati solution is unchanged."""
+    B = np.hstack([g.B1 / gam, g.B2])
+    D1 = np.hstack([g.D11 / gam, g.D12])
+    R = D1.T @ D1 - np.diag(np.r_[np.ones(g.nw), np.zeros(g.nu)])
+    return g.A, B, g.C1.T @ g.C1, R, g.C1.T @ D1
+
+
+def _semidefinite_failure(name: str, M: np.ndarray, residual: float, gam: float, X, Y) -> RiccatiTest | None:
+    """The failed test if the Riccati solution ``M`` (``name`` = ``"X >= 0"`` or ``"Y >= 0"``) is
+    provably indefinite or too inaccurate to judge, else ``None``.
+
+    X∞(γ) grows monotonically as γ decreases and turns indefinite only by passing through
+    infinity: a genuine failure has λmin of the order of ‖X‖, a PSD-singular X shows rounding.
+    The data are normalised to unit scale, so ‖X‖ is judged against 1 when X is ~ 0; the
+    error of X is taken as a hundred times its relative residual."""
+    nrm = max(float(np.linalg.norm(M, 2)), 1.0)
+    lmin = float(np.linalg.eigvalsh(M)[0]) / nrm
+    err = max(np.sqrt(EPS), 100 * (10 * M.shape[0] * EPS + residual))
+    # a negative eigenvalue within a hundred errors is what a singular PSD X (modes w or z do
+    # not reach) shows: judged PSD, as a failure there would prove nothing and, taken as one,
+    # sends the bisection far above the optimum (seen on D-K scaled plants: Y's λmin ≈ −2e-8
+    # with error 1.5e-8 between passes); the final controller is certified independently
+    if lmin < -100 * err:
+        return RiccatiTest(gam, False, name, lmin, err, gam, f"λmin = {lmin:.3e}·‖{name[0]}‖ (error {err:.1e})", X, Y)
+    if err > _MAX_ERROR:
+        return RiccatiTest(gam, False, name, lmin, err, 0.0, f"{name[0]} too inaccurate to decide (error {err:.1e})", X, Y)
+    return None
+
+
+def full_information_test(g: GeneralizedPlant, gamma: float) -> RiccatiTest:
+    """The existence test of the full-information problem (measurement ``[x; w]``) at ``gamma``:
+    ``γ > σ̄((I − D12 D12⁺) D11)`` and condition (ii) alone (ZDG96, Theorem 17.3 — the X∞ half of
+    Theorem 17.1; ``condition`` is ``"parrott"``, ``"X exists"`` or ``"X >= 0"``).
+
+    Every output-feedback controller is a full-information one (``u = K(C2 x + D21 w)``), so a
+    proven failure bounds the output-feedback optimum below whatever ``D21`` is — the bound a
+    singular measurement leaves (:mod:`synthesis.hinf.relaxation_bound`).  ``g`` as for
+    :func:`riccati_test` on the control side: ``D12`` orthonormal columns, (A3) holds (the theorem's
+    assumptions; ``D21`` may have any rank).  Applied to :meth:`GeneralizedPlant.transposed` it is
+    the full-control test (condition (iii) alone).
+
+    Examples
+    --------
+    >>> from synthesis import partition
+    >>> from synthesis.hinf import full_information_test
+    >>> from synthesis.fullorder.normalize import normalize_plant
+    >>> from synthesis.reference import mixed_sensitivity_sp
+    >>> g = normalize_plant(partition(*mixed_sensitivity_sp())).g
+    >>> c = normalize_plant(partition(*mixed_sensitivity_sp())).gamma_scale
+    >>> [full_information_test(g, gam / c).passed for gam in (1.36, 1.37)]   # full optimum 1.3659
+    [False, True]
+    """
+    gam = float(gamma)
+    par = _control_parrott(g)
+    if gam <= par:
+        return RiccatiTest(gam, False, "parrott", par, par * 1e3 * EPS, par,
+                           f"γ ≤ σ̄((I − D12 D12⁺) D11) = {par:.10g}, the feedthrough no control reaches")
+    x_eq = _x_equation(g, gam)
+    X, rx, why = _riccati(*x_eq)
+    if X is None:
+        v, detail = _axis_evidence(g, *x_eq)
+        return RiccatiTest(gam, False, "X exists", v, 0.0, v, f"{why}; {detail}")
+    failed = _semidefinite_failure("X >= 0", X, rx, gam, X, None)
+    if failed is not None:
+        return failed
+    return RiccatiTest(gam, True, "", float(np.linalg.eigvalsh(X)[0]), rx, 0.0,
+                       f"X∞ exists and is positive semidefinite (residual {rx:.1e})", X=X)
+
+
 def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = None) -> RiccatiTest:
     """Conditions (i)–(iv) of the module docstring for the normalised continuous plant ``g``.
 
@@ -173,45 +252,26 @@ def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = N
     par = parrott_bound(g) if parrott is None else parrott
     if gam <= par:
         return RiccatiTest(gam, False, "parrott", par, par * 1e3 * EPS, par, f"γ ≤ Parrott bound {par:.10g} of D11")
-    n, nw, nu, nz, ny = g.nx, g.nw, g.nu, g.nz, g.ny
-    # in w̃ = γ w (and z̃ = z/γ for Y) the indefinite R is −I ⊕ I up to D11/γ terms: the pencil stays
-    # well scaled for large γ, and the Riccati solutions are unchanged
-    B1s, C1s, D11s = g.B1 / gam, g.C1 / gam, g.D11 / gam
-    B = np.hstack([B1s, g.B2])
-    D1 = np.hstack([D11s, g.D12])
-    R = D1.T @ D1 - np.diag(np.r_[np.ones(nw), np.zeros(nu)])
-    X, rx, why = _riccati(g.A, B, g.C1.T @ g.C1, R, g.C1.T @ D1)
+    n, nz, ny = g.nx, g.nz, g.ny
+    x_eq = _x_equation(g, gam)
+    X, rx, why = _riccati(*x_eq)
     if X is None:
-        v, detail = _axis_evidence(g, g.A, B, g.C1.T @ g.C1, R, g.C1.T @ D1)
+        v, detail = _axis_evidence(g, *x_eq)
         return RiccatiTest(gam, False, "X exists", v, 0.0, v, f"{why}; {detail}")
-    C = np.vstack([C1s, g.C2])
-    Dd = np.vstack([D11s, g.D21])
+    # Y's equation in z̃ = z/γ, for the reason given at _x_equation
+    C = np.vstack([g.C1 / gam, g.C2])
+    Dd = np.vstack([g.D11 / gam, g.D21])
     Rt = Dd @ Dd.T - np.diag(np.r_[np.ones(nz), np.zeros(ny)])
     Y, ry, why = _riccati(g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T)
     if Y is None:
         v, detail = _axis_evidence(g, g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T)
         return RiccatiTest(gam, False, "Y exists", v, 0.0, v, f"{why}; {detail}", X=X)
-    resid = {"X >= 0": rx, "Y >= 0": ry}
-    for name, M in (("X >= 0", X), ("Y >= 0", Y)):
-        # X∞(γ) grows monotonically as γ decreases and turns indefinite only by passing through
-        # infinity: a genuine failure has λmin of the order of ‖X‖, a PSD-singular X shows rounding.
-        # The data are normalised to unit scale, so ‖X‖ is judged against 1 when X is ~ 0; the
-        # error of X is taken as a hundred times its relative residual.
-        nrm = max(float(np.linalg.norm(M, 2)), 1.0)
-        lmin = float(np.linalg.eigvalsh(M)[0]) / nrm
-        err = max(np.sqrt(EPS), 100 * (10 * n * EPS + resid[name]))
-        # a negative eigenvalue within a hundred errors is what a singular PSD X (modes w or z do
-        # not reach) shows: judged PSD, as a failure there would prove nothing and, taken as one,
-        # sends the bisection far above the optimum (seen on D-K scaled plants: Y's λmin ≈ −2e-8
-        # with error 1.5e-8 between passes); the final controller is certified independently
-        if lmin < -100 * err:
-            return RiccatiTest(gam, False, name, lmin, err, gam,
-                               f"λmin = {lmin:.3e}·‖{name[0]}‖ (error {err:.1e})", X, Y)
-        if err > _MAX_ERROR:
-            return RiccatiTest(gam, False, name, lmin, err, 0.0,
-                               f"{name[0]} too inaccurate to decide (error {err:.1e})", X, Y)
+    for name, M, res in (("X >= 0", X, rx), ("Y >= 0", Y, ry)):
+        failed = _semidefinite_failure(name, M, res, gam, X, Y)
+        if failed is not None:
+            return failed
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) / gam**2
-    err = 100 * (20 * n * EPS + resid["X >= 0"] + resid["Y >= 0"])
+    err = 100 * (20 * n * EPS + rx + ry)
     if rho >= 1 - min(err, _MAX_ERROR) or err > _MAX_ERROR:
         return RiccatiTest(gam, False, "rho(XY) < gamma^2", rho, err, gam if rho - 1 > 100 * err else 0.0,
                            f"ρ(XY)/γ² = {rho:.12g} (error {err:.1e})", X, Y)

@@ -13,7 +13,8 @@
    constraint, reconstructed by SGC eq. (2.12), mapped back and certified; ``b`` grows ×10 only
    while the certificate fails.
 4. The lower bound is the best proven one of: the Riccati existence test (regular plants,
-   :mod:`synthesis.hinf.riccati`), the multipliers of the elimination LMI made exactly dual
+   :mod:`synthesis.hinf.riccati`), the full-information and full-control tests (singular plants,
+   :mod:`synthesis.hinf.relaxation_bound`), the multipliers of the elimination LMI made exactly dual
    feasible (:func:`synthesis.hinf.dual_bound.evaluate_dual`), and the pointwise Parrott bound.
 """
 
@@ -40,6 +41,7 @@ from .elimination import EliminationLmi, centring_program, elimination_lmi, elim
 from .reconstruct import controller_variables, feedthrough
 from ..core.candidates import LevelSearch, certify_normalized
 from .pointwise_bound import pointwise_parrott_bound, unstable_region_bound
+from .relaxation_bound import RelaxationBound, relaxation_bound
 from .riccati import riccati_bracket
 from ..fullorder.bounded_real import coupling_problem, hinf_lmi_constraints
 
@@ -185,16 +187,20 @@ class LmiSetup:
         return _constrained(self, tuple(constraints), gamma=gamma, backoff=backoff)
 
 
-def _lower_bound(bracket, dual: DualPoint | None, parrott: tuple[float, float], region: tuple, c: float,
-                 discrete: bool) -> LowerBound:
-    """The best of the proven bounds: the Riccati test of the bracket, the LMI dual, Parrott's bound
-    on the frequency axis and, when the plant gives no Riccati bound, inside the unstable region
-    (``region`` = :func:`synthesis.hinf.pointwise_bound.unstable_region_bound`)."""
+def _lower_bound(bracket, relaxed: RelaxationBound | None, dual: DualPoint | None, parrott: tuple[float, float],
+                 region: tuple, c: float, discrete: bool) -> LowerBound:
+    """The best of the proven bounds: the Riccati test of the bracket, the full-information or
+    full-control test (``relaxed``), the LMI dual, Parrott's bound on the frequency axis and, when
+    the plant gives no Riccati bound, inside the unstable region (``region`` =
+    :func:`synthesis.hinf.pointwise_bound.unstable_region_bound`)."""
     cands = []
     if bracket is not None and bracket.lower is not None:
         t = bracket.lower
         cands.append(LowerBound(t.bound * c, "riccati test",
                                 detail=f"at γ = {t.gamma * c:.10g} {t.condition} fails ({t.detail})", evidence=t))
+    if relaxed is not None:
+        cands.append(LowerBound(relaxed.value * c, f"{relaxed.relaxation} test",
+                                detail=f"{relaxed} (normalised plant, γ unit {c:.6g})", evidence=relaxed))
     if dual is not None:
         cands.append(LowerBound(dual.value * c, "lmi dual", detail=str(dual), evidence=dual))
     if parrott[0] > 0:
@@ -363,11 +369,15 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     nrm0 = normalize_plant(g, bilinear=g.dt > 0, orthonormal=False)
     regular = _is_regular(g, nrm0.g, g.dt > 0)
     c, bracket = _gamma_scale(g, regular)
+    # a singular plant's Riccati-type bound: the relaxation of its singular side (once per plant)
+    relaxed = None if regular else relaxation_bound(
+        normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g)
     best, tries, solves = None, [], []
     reason = "first split"
     for split in retry_splits(g.nx):
         res = _lmi_hinf_split(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol,
-                              t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, split=split)
+                              t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, relaxed=relaxed,
+                              split=split)
         solves += res.info["solves"]
         tries.append({"split": split, "gamma": res.gamma, "status": res.status, "reason": reason})
         if best is None or certified_better(res.certificate.passed, res.gamma, best.certificate.passed, best.gamma):
@@ -405,7 +415,7 @@ _BALANCE_WORTHWHILE = 10.0
 
 
 def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, gap_tol, t0, discrete, regular, c,
-                    bracket, split) -> SynthesisResult:
+                    bracket, relaxed, split) -> SynthesisResult:
     bilinear = g.dt > 0 and discrete == "bilinear"
     nrm1 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c, split=split)
     info: dict = {"regular": regular, "gamma_scale": c, "split": split, "passes": []}
@@ -434,7 +444,7 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
     dual = evaluate_dual(best_pass.lmi, best_pass.Z1, best_pass.Z2, best_pass.W12) if best_pass.record.has_point else None
     # inside the unstable region only where no Riccati test bounds the optimum: a singular plant
     region = unstable_region_bound(nrm.g) if bracket is None or bracket.lower is None else (0.0, None, "none")
-    lb = _lower_bound(bracket, dual, pointwise_parrott_bound(nrm.g), region, c, nrm.g.dt > 0)
+    lb = _lower_bound(bracket, relaxed, dual, pointwise_parrott_bound(nrm.g), region, c, nrm.g.dt > 0)
     info["gamma_elimination"] = best_pass.gamma * c
     info["discrete_form"] = ("bilinear" if bilinear else "z") if g.dt > 0 else None
     if g.dt > 0 and not bilinear:  # the SGC stage in the bilinear coordinate, same states

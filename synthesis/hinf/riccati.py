@@ -45,9 +45,11 @@ class GammaBracket:
 
 
 def riccati_bracket(g: GeneralizedPlant, *, gtol: float = 1e-9, hint: tuple[float, float] | None = None,
-                    max_expand: int = 80) -> GammaBracket:
+                    max_expand: int = 80, test=None) -> GammaBracket:
     """Bracket the H∞ optimum of the normalised continuous plant ``g`` by bisection on
-    :func:`riccati_test` to relative width ``gtol``.
+    :func:`riccati_test` to relative width ``gtol``.  ``test(g, γ) -> RiccatiTest`` replaces the
+    test (e.g. :func:`synthesis.hinf.existence.full_information_test`, to bracket that relaxation's
+    optimum); it judges its own Parrott condition, so the search then starts from no floor.
 
     ``hint = (lo, hi)``: a guess (e.g. the previous D-K iteration's bracket); each end is tested
     and the bracket widened geometrically where the guess was wrong.  The lower bound is the
@@ -56,13 +58,13 @@ def riccati_bracket(g: GeneralizedPlant, *, gtol: float = 1e-9, hint: tuple[floa
     ``ValueError`` if no γ below ``1e300`` passes (a numerically degenerate plant: the
     assumptions were checked before).
     """
-    par = parrott_bound(g)
+    par = parrott_bound(g) if test is None else 0.0
     failures: list[RiccatiTest] = []
     count = [0]
 
     def run(gam):
         count[0] += 1
-        t = riccati_test(g, gam, parrott=par)
+        t = riccati_test(g, gam, parrott=par) if test is None else test(g, gam)
         if not t.passed:
             failures.append(t)
         return t

@@ -74,6 +74,23 @@ class GeneralizedPlant:
         D = np.block([[self.D11, self.D12], [self.D21, self.D22]])
         return ss_from_matrices(self.A, B, C, D, self.dt)
 
+    def transposed(self) -> "GeneralizedPlant":
+        """The dual plant ``Pᵀ``: ``(Aᵀ, [C1ᵀ, C2ᵀ], [B1ᵀ; B2ᵀ], Dᵀ)`` with ``z`` as its disturbance
+        and ``y`` as its control.  ``F_l(Pᵀ, Kᵀ) = F_l(P, K)ᵀ``, so both have the same H∞ and H2
+        optima, and the measurement side of ``P`` is the control side of ``Pᵀ``.
+
+        Examples
+        --------
+        >>> from synthesis import partition
+        >>> from synthesis.reference import mixed_sensitivity_sp
+        >>> g = partition(*mixed_sensitivity_sp())
+        >>> d = g.transposed()
+        >>> (d.nw, d.nu, d.nz, d.ny) == (g.nz, g.ny, g.nw, g.nu), bool((d.D12 == g.D21.T).all())
+        (True, True)
+        """
+        return GeneralizedPlant(A=self.A.T, B1=self.C1.T, B2=self.C2.T, C1=self.B1.T, C2=self.B2.T,
+                                D11=self.D11.T, D12=self.D21.T, D21=self.D12.T, D22=self.D22.T, dt=self.dt)
+
     def replace(self, **kw) -> "GeneralizedPlant":
         """A copy with some matrices replaced (a pure update)."""
         fields = {k: getattr(self, k) for k in self.__dataclass_fields__}
