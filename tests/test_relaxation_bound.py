@@ -37,6 +37,7 @@ def _full_information_lmi(g) -> float:
     return float(gam.value)
 
 
+@pytest.mark.numerics
 def test_full_information_bound_is_the_relaxations_lmi_optimum():
     """COMPleib HE2 (D21 = 0): only the full-information side applies."""
     nrm = _normalised(*load_plant("HE2"))
@@ -46,6 +47,7 @@ def test_full_information_bound_is_the_relaxations_lmi_optimum():
     assert b.value == pytest.approx(_full_information_lmi(nrm.g), rel=1e-6)
 
 
+@pytest.mark.numerics
 def test_full_control_is_full_information_of_the_transposed_plant():
     """COMPleib AC9 (rank D12 1/4, D21 full): only the full-control side applies."""
     nrm = _normalised(*load_plant("AC9"))
@@ -68,6 +70,7 @@ def test_regular_plant_full_information_bound_below_the_optimum():
     assert b.value * nrm.gamma_scale == pytest.approx(1.3659, abs=printed("1.3659"))
 
 
+@pytest.mark.numerics
 def test_singular_plant_bound_below_the_regularised_optimum_and_close_to_the_lmi():
     """HE2 (D21 = 0): the ε-regularised plant's certified controller bounds the optimum above, the
     full-information test below; the LMI synthesis states that bound and its gap (target 1e-3)."""

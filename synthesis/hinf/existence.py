@@ -28,6 +28,10 @@ test records which condition failed, by how much, and the lower bound on the opt
   ``jω`` exactly where this value reaches γ, so it is evaluated at the eigenvalues' frequencies;
 * (ii)/(iii) failing because ``X∞`` is indefinite, and (iv), are proven when the margin exceeds the
   rounding error of the Riccati solutions a hundredfold; then ``bound = γ``.
+
+:func:`full_information_test` is condition (ii) alone with the control side of (i): the existence
+test of the plant whose state and disturbance are measured, which bounds a singular plant's
+optimum whatever ``D21`` is (:mod:`synthesis.hinf.relaxation_bound`).
 """
 
 from __future__ import annotations
