@@ -53,8 +53,11 @@ def run(ctx: CaseContext) -> Section:
     rows.append(("cvxrobust musyn (hinfsyn Riccati K-step, fast μ, log-Chebyshev fit)", r.history[-1].mu, r.mu,
                  t_ours, 1.0))
     t0 = time.perf_counter()
-    rs = musyn(P, bs, nm, nc, omega, max_iter=iters, max_order=order, search=40, search_tie=True, log=ctx.log)
-    rows.append(("cvxrobust musyn + direct search (40 K-steps)", rs.history[-1].mu, rs.mu,
+    # the quick run searches with musyn's default budget (the distillation-mu case runs the 40-step
+    # search on the same problem)
+    budget = 40 if ctx.full else 10
+    rs = musyn(P, bs, nm, nc, omega, max_iter=iters, max_order=order, search=budget, search_tie=True, log=ctx.log)
+    rows.append((f"cvxrobust musyn + direct search ({budget} K-steps)", rs.history[-1].mu, rs.mu,
                  time.perf_counter() - t0, (time.perf_counter() - t0) / t_ours))
     note = ""
     try:

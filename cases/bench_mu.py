@@ -52,8 +52,9 @@ def run(ctx: CaseContext) -> Section:
     rows = []
     notes = []
     for title, M, bs, om in _problems(rng, nf):
-        # the D-G LMI (mixed) costs ~2 s per frequency: a sparser sub-grid for it
-        lmi_every = (4 if ctx.full else 8) if bs.has_real else (1 if ctx.full else 4)
+        # the LMI costs ~0.3 s per frequency (the D-G LMI of the mixed structure more): a sub-grid
+        # for it, sparser in the quick run (its per-frequency cost is what the table compares)
+        lmi_every = (4 if ctx.full else 16) if bs.has_real else (1 if ctx.full else 8)
         res = {}
         for method in ("fast", "slicot", "lmi"):
             sub = slice(None, None, lmi_every) if method == "lmi" else slice(None)
