@@ -207,8 +207,9 @@ def _semidefinite_failure(name: str, M: np.ndarray, residual: float, gam: float,
 
 def full_information_test(g: GeneralizedPlant, gamma: float) -> RiccatiTest:
     """The existence test of the full-information problem (measurement ``[x; w]``) at ``gamma``:
-    ``γ > σ̄((I − D12 D12⁺) D11)`` and condition (ii) alone (ZDG96, Theorem 17.3 — the X∞ half of
-    Theorem 17.1; ``condition`` is ``"parrott"``, ``"X exists"`` or ``"X >= 0"``).
+    ``γ > σ̄((I − D12 D12⁺) D11)`` and condition (ii) alone — the full-information problem of Doyle,
+    Glover, Khargonekar & Francis 1989 and Stoorvogel 1992, ch. 3, in the X∞ half of ZDG96 Theorem
+    17.1, which carries ``D11 ≠ 0`` (``condition`` is ``"parrott"``, ``"X exists"`` or ``"X >= 0"``).
 
     Every output-feedback controller is a full-information one (``u = K(C2 x + D21 w)``), so a
     proven failure bounds the output-feedback optimum below whatever ``D21`` is — the bound a

@@ -7,8 +7,9 @@ controller ``K`` is a full-information controller ``u = K(C2 x + D21 w)``, so
 
     γ_opt ≥ γ_FI = inf{γ : γ > σ̄((I − D12 D12⁺) D11), X∞(γ) exists and X∞(γ) ⪰ 0}
 
-(ZDG96, Theorem 17.3; its assumptions are on the control side only: (A, B2) stabilisable, ``D12``
-full column rank, no zero of ``P12`` on the axis), and by duality ``γ_opt ≥ γ_FC``, the same
+(the full-information problem: Doyle, Glover, Khargonekar & Francis 1989; Stoorvogel 1992, ch. 3;
+with ``D11 ≠ 0`` the X∞ half of ZDG96 Theorem 17.1; its assumptions are on the control side only:
+(A, B2) stabilisable, ``D12`` full column rank, no zero of ``P12`` on the axis), and by duality ``γ_opt ≥ γ_FC``, the same
 bound of the transposed plant (condition (iii) alone, needing ``D21`` full row rank and (A4)).
 Each is bisected with :func:`synthesis.hinf.riccati.riccati_bracket` on
 :func:`synthesis.hinf.existence.full_information_test`, whose failures carry their own proofs
