@@ -14,6 +14,7 @@ import numpy as np
 
 from cases._report import CaseContext, Section, md_table
 from synthesis.dk import check_grid, musyn
+from synthesis.dk.options import AUTO_SEARCH
 from synthesis.reference import distillation_plant
 from synthesis.lti import freqresp, lft_lower
 from synthesis.mu import mu_bounds
@@ -55,7 +56,7 @@ def run(ctx: CaseContext) -> Section:
     t0 = time.perf_counter()
     # the quick run searches with musyn's default budget (the distillation-mu case runs the 40-step
     # search on the same problem)
-    budget = 40 if ctx.full else 10
+    budget = 40 if ctx.full else AUTO_SEARCH
     rs = musyn(P, bs, nm, nc, omega, max_iter=iters, max_order=order, search=budget, search_tie=True, log=ctx.log)
     rows.append((f"cvxrobust musyn + direct search ({budget} K-steps)", rs.history[-1].mu, rs.mu,
                  time.perf_counter() - t0, (time.perf_counter() - t0) / t_ours))

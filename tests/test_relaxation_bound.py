@@ -110,7 +110,7 @@ def test_transposed_plant_gives_the_transposed_closed_loop():
 @given(seed=st.integers(0, 10_000), n=st.integers(2, 4))
 def test_property_relaxation_bound_below_every_controller(seed, n):
     """Noise-free measurements (D21 = 0): the full-information bound never exceeds the norm of the
-    LMI's certified controller, nor of a regularised plant's Riccati controller on the plant."""
+    LMI's certified controller."""
     rng = np.random.default_rng(seed)
     P, ny, nu = random_plant(n, rng)
     D = np.array(P.D)
@@ -124,3 +124,9 @@ def test_property_relaxation_bound_below_every_controller(seed, n):
     assert r.certificate.passed
     # tol: AB13DD's relative accuracy (hinfnorm tol 1e-10) ×10: nothing beats a proven lower bound
     assert b.value * nrm.gamma_scale <= r.gamma * (1 + 1e-9)
+
+
+def test_full_information_test_names_only_x_or_y():
+    g = _normalised(*mixed_sensitivity_sp()).g
+    with pytest.raises(ValueError, match="solution must be 'X' or 'Y'"):
+        full_information_test(g, 2.0, solution="Z")

@@ -89,10 +89,7 @@ class RiccatiTest:
 def parrott_bound(g: GeneralizedPlant) -> float:
     """``max(σ̄((I − D12 D12⁺) D11), σ̄(D11 (I − D21⁺ D21)))``: no controller makes the closed-loop
     feedthrough ``D11 + D12 Dk D21`` smaller (Parrott's theorem), so no norm below it is reachable."""
-    if g.D11.size == 0:
-        return 0.0
-    Pw = np.eye(g.nw) - np.linalg.pinv(g.D21) @ g.D21
-    return max(_control_parrott(g), float(np.linalg.norm(g.D11 @ Pw, 2)))
+    return max(_control_parrott(g), _control_parrott(g.transposed()))
 
 
 def _control_parrott(g: GeneralizedPlant) -> float:
@@ -205,7 +202,7 @@ def _semidefinite_failure(name: str, M: np.ndarray, residual: float, gam: float,
     return None
 
 
-def full_information_test(g: GeneralizedPlant, gamma: float) -> RiccatiTest:
+def full_information_test(g: GeneralizedPlant, gamma: float, *, solution: str = "X") -> RiccatiTest:
     """The existence test of the full-information problem (measurement ``[x; w]``) at ``gamma``:
     ``γ > σ̄((I − D12 D12⁺) D11)`` and condition (ii) alone — the full-information problem of Doyle,
     Glover, Khargonekar & Francis 1989 and Stoorvogel 1992, ch. 3, in the X∞ half of ZDG96 Theorem
@@ -216,7 +213,8 @@ def full_information_test(g: GeneralizedPlant, gamma: float) -> RiccatiTest:
     singular measurement leaves (:mod:`synthesis.hinf.relaxation_bound`).  ``g`` as for
     :func:`riccati_test` on the control side: ``D12`` orthonormal columns, (A3) holds (the theorem's
     assumptions; ``D21`` may have any rank).  Applied to :meth:`GeneralizedPlant.transposed` it is
-    the full-control test (condition (iii) alone).
+    the full-control test (condition (iii) alone): ``solution="Y"`` then names the Riccati solution
+    as the original plant knows it in ``condition`` and ``detail``.
 
     Examples
     --------
@@ -234,16 +232,18 @@ def full_information_test(g: GeneralizedPlant, gamma: float) -> RiccatiTest:
     if gam <= par:
         return RiccatiTest(gam, False, "parrott", par, par * 1e3 * EPS, par,
                            f"γ ≤ σ̄((I − D12 D12⁺) D11) = {par:.10g}, the feedthrough no control reaches")
+    if solution not in ("X", "Y"):
+        raise ValueError(f"solution must be 'X' or 'Y', got {solution!r}")
     x_eq = _x_equation(g, gam)
     X, rx, why = _riccati(*x_eq)
     if X is None:
         v, detail = _axis_evidence(g, *x_eq)
-        return RiccatiTest(gam, False, "X exists", v, 0.0, v, f"{why}; {detail}")
-    failed = _semidefinite_failure("X >= 0", X, rx, gam, X, None)
+        return RiccatiTest(gam, False, f"{solution} exists", v, 0.0, v, f"{why}; {detail}")
+    failed = _semidefinite_failure(f"{solution} >= 0", X, rx, gam, X, None)
     if failed is not None:
         return failed
     return RiccatiTest(gam, True, "", float(np.linalg.eigvalsh(X)[0]), rx, 0.0,
-                       f"X∞ exists and is positive semidefinite (residual {rx:.1e})", X=X)
+                       f"{solution}∞ exists and is positive semidefinite (residual {rx:.1e})", X=X)
 
 
 def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = None) -> RiccatiTest:
@@ -257,19 +257,17 @@ def riccati_test(g: GeneralizedPlant, gamma: float, *, parrott: float | None = N
     par = parrott_bound(g) if parrott is None else parrott
     if gam <= par:
         return RiccatiTest(gam, False, "parrott", par, par * 1e3 * EPS, par, f"γ ≤ Parrott bound {par:.10g} of D11")
-    n, nz, ny = g.nx, g.nz, g.ny
+    n = g.nx
     x_eq = _x_equation(g, gam)
     X, rx, why = _riccati(*x_eq)
     if X is None:
         v, detail = _axis_evidence(g, *x_eq)
         return RiccatiTest(gam, False, "X exists", v, 0.0, v, f"{why}; {detail}")
-    # Y's equation in z̃ = z/γ, for the reason given at _x_equation
-    C = np.vstack([g.C1 / gam, g.C2])
-    Dd = np.vstack([g.D11 / gam, g.D21])
-    Rt = Dd @ Dd.T - np.diag(np.r_[np.ones(nz), np.zeros(ny)])
-    Y, ry, why = _riccati(g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T)
+    # condition (iii): Y∞ is the X∞ of the transposed plant (its equation in z̃ = z/γ)
+    y_eq = _x_equation(g.transposed(), gam)
+    Y, ry, why = _riccati(*y_eq)
     if Y is None:
-        v, detail = _axis_evidence(g, g.A.T, C.T, g.B1 @ g.B1.T, Rt, g.B1 @ Dd.T)
+        v, detail = _axis_evidence(g, *y_eq)
         return RiccatiTest(gam, False, "Y exists", v, 0.0, v, f"{why}; {detail}", X=X)
     for name, M, res in (("X >= 0", X, rx), ("Y >= 0", Y, ry)):
         failed = _semidefinite_failure(name, M, res, gam, X, Y)

@@ -48,10 +48,8 @@ class RelaxationBound:
         return self.test.bound
 
     def __str__(self) -> str:
-        what = f"{self.test.condition} fails ({self.test.detail})"
-        # the full-control test is the full-information test of the transposed plant: its X is Y
-        what = what.replace("X", "Y") if self.relaxation == "full control" else what
-        return f"{self.relaxation} Riccati test at γ = {self.test.gamma:.10g}: {what}"
+        return (f"{self.relaxation} Riccati test at γ = {self.test.gamma:.10g}: {self.test.condition} fails "
+                f"({self.test.detail})")
 
 
 def relaxation_bound(g: GeneralizedPlant, gtol: float = _GTOL) -> RelaxationBound | None:
@@ -71,11 +69,13 @@ def relaxation_bound(g: GeneralizedPlant, gtol: float = _GTOL) -> RelaxationBoun
     ('full information', 1.3659)
     """
     best, tests = None, 0
-    for name, plant in (("full information", g), ("full control", g.transposed())):
+    # the full-control test is the full-information test of the transposed plant, whose X∞ is Y∞
+    for name, plant, solution in (("full information", g, "X"), ("full control", g.transposed(), "Y")):
         try:
             check_rank_conditions(plant, side="control")
             check_boundary_zeros(plant, side="control")
-            br = riccati_bracket(plant, gtol=gtol, test=full_information_test)
+            br = riccati_bracket(plant, gtol=gtol,
+                                 test=lambda h, gam, s=solution: full_information_test(h, gam, solution=s))
         except (AssumptionError, ValueError):
             continue  # the theorem does not apply, or no γ passes: this side proves nothing
         tests += br.tests
