@@ -131,7 +131,9 @@ def test_wcgain_open_loop_multiplicative_is_closed_form(dt):
     target = (1 + b) * hinfnorm(G)[0]
     assert g.certificate.passed, str(g.certificate)
     assert g.lower <= target * (1 + 1e-9) and target <= g.upper * (1 + 1e-9) and g.upper <= target * 1.002
-    assert g.lower >= target * (1 - 1e-6)
+    # tol: the attained member is built from the witness of the skewed-μ lower bisection, which
+    # wcgain runs to rtol/100 = 1e-5 relative (default rtol 1e-3)
+    assert g.lower >= target * (1 - 1e-5)
     nD = hinfnorm(g.worst["D"])[0]                 # on the boundary of the set, to the bisection's 1e-5
     assert b * (1 - 1e-4) <= nD <= b * (1 + 1e-9)
     assert g.worst["D"].nstates == 0 or (g.worst["D"].dt or 0) == dt

@@ -49,8 +49,9 @@ def skewed_mu(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
     ``upper`` bisects (in log α, vectorised over frequencies) on the μ upper bound of ``method``:
     the returned value ``α`` has ``μ_upper(S_α M) ≤ 1`` proven by the returned scalings.  ``lower``
     bisects on the μ lower bound; a Δ with ``det(I − S_α M Δ) = 0`` and ``σ̄(Δ) ≤ 1`` gives
-    ``Δ' = diag(Δ_u, Δ_p/α)`` destabilising M with ``σ̄(Δ_u) ≤ 1``, so ``μ_s ≥ 1/σ̄(Δ_p/α)``.
-    Relative accuracy of the bisection: ``rtol``.
+    ``Δ' = diag(Δ_u, Δ_p/α)`` destabilising M with ``σ̄(Δ_u) ≤ 1``, so ``μ_s ≥ 1/σ̄(Δ_p/α)``, and the
+    bisection goes on from that value (above α where ``σ̄(Δ_u) < 1``).  Relative accuracy of the
+    bisections: ``rtol``.
 
     Raises ``ValueError`` as :func:`mu_bounds`, and when no block is marked ``performance``.
 
@@ -164,6 +165,11 @@ def skewed_mu(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
             lower_s[lost] = np.inf
         a_hi = np.where(np.isfinite(upper), upper, hi) * (1 + 1e-6)
         a_lo = np.zeros(nf)
+
+        def raise_lower_end(ii):
+            # a success at α certifies the value its Δ gives, usually well above α: the bisection
+            # goes on from there (capped at the bracket's top, where the search then stops)
+            lo_b[ii] = np.minimum(np.maximum(lo_b[ii], lower_s[ii]), a_hi_b[ii])
         active = ~lost
         idx = np.nonzero(active)[0]
         if idx.size:
@@ -181,6 +187,7 @@ def skewed_mu(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
                 lv, Dl = low_at(lo_b[ii], ii)
                 v = record(lo_b[ii], ii, lv, Dl)
                 done[ii[v]] = True
+                raise_lower_end(ii[v])
                 a_hi_b[ii[~v]] = lo_b[ii[~v]]
                 lo_b[ii[~v]] /= 4.0
                 tiny = lo_b < 1e-14 * np.maximum(smax, 1e-300)
@@ -193,6 +200,7 @@ def skewed_mu(M, blocks, method: str = "fast", omega=None, lower: bool = True, s
                 lv, Dl = low_at(mid, ii)
                 v = record(mid, ii, lv, Dl)
                 lo_b[ii[v]] = mid[v]
+                raise_lower_end(ii[v])
                 a_hi_b[ii[~v]] = mid[~v]
 
     # certificate
