@@ -372,12 +372,18 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     # a singular plant's Riccati-type bound: the relaxation of its singular side (once per plant)
     relaxed = None if regular else relaxation_bound(
         normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g)
+    # the frequency-domain bounds are the plant's, whatever the split or the state coordinates:
+    # evaluated once, in the first split's normalised plant
+    g_c = normalize_plant(g, bilinear=g.dt > 0 and discrete == "bilinear", orthonormal=False, gamma_scale=c).g
+    parrott = pointwise_parrott_bound(g_c)
+    # inside the unstable region only where no Riccati test bounds the optimum: a singular plant
+    region = unstable_region_bound(g_c) if bracket is None or bracket.lower is None else (0.0, None, "none")
     best, tries, solves = None, [], []
     reason = "first split"
     for split in retry_splits(g.nx):
         res = _lmi_hinf_split(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol,
                               t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, relaxed=relaxed,
-                              split=split)
+                              parrott=parrott, region=region, split=split)
         solves += res.info["solves"]
         tries.append({"split": split, "gamma": res.gamma, "status": res.status, "reason": reason})
         if best is None or certified_better(res.certificate.passed, res.gamma, best.certificate.passed, best.gamma):
@@ -415,7 +421,7 @@ _BALANCE_WORTHWHILE = 10.0
 
 
 def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, gap_tol, t0, discrete, regular, c,
-                    bracket, relaxed, split) -> SynthesisResult:
+                    bracket, relaxed, parrott, region, split) -> SynthesisResult:
     bilinear = g.dt > 0 and discrete == "bilinear"
     nrm1 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c, split=split)
     info: dict = {"regular": regular, "gamma_scale": c, "split": split, "passes": []}
@@ -442,9 +448,7 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
             best_pass, nrm = second, nrm2
     info["solves"] = solves
     dual = evaluate_dual(best_pass.lmi, best_pass.Z1, best_pass.Z2, best_pass.W12) if best_pass.record.has_point else None
-    # inside the unstable region only where no Riccati test bounds the optimum: a singular plant
-    region = unstable_region_bound(nrm.g) if bracket is None or bracket.lower is None else (0.0, None, "none")
-    lb = _lower_bound(bracket, relaxed, dual, pointwise_parrott_bound(nrm.g), region, c, nrm.g.dt > 0)
+    lb = _lower_bound(bracket, relaxed, dual, parrott, region, c, nrm.g.dt > 0)
     info["gamma_elimination"] = best_pass.gamma * c
     info["discrete_form"] = ("bilinear" if bilinear else "z") if g.dt > 0 else None
     if g.dt > 0 and not bilinear:  # the SGC stage in the bilinear coordinate, same states
