@@ -3,7 +3,8 @@
 Each sweep runs twice in this process, side by side: serially (``workers=0``: one sandboxed child
 process, no Dask) and on a 2-worker local cluster, each into a new results file (kept in
 ``<out>/sweep-speedup/`` for inspection) so nothing is reused.  The 2-worker time includes starting
-and stopping the cluster.  The rows of the two runs are compared (γ equal to rounding), so the
+and stopping the cluster, the serial time starting its child process (a new one for each sweep, as
+each cluster's workers are new).  The rows of the two runs are compared (γ equal to rounding), so the
 speed-up is for the same answers.  Runs only when named (``python -m cases sweep-speedup``);
 ``--workers N`` sets the parallel run's size.
 """
@@ -17,7 +18,7 @@ import time
 import numpy as np
 
 from ._report import CaseContext, Section, md_table
-from .sweep import run_sweep
+from .sweep import close_sandboxes, run_sweep
 
 NAME = "sweep-speedup"
 
@@ -58,6 +59,8 @@ def run(ctx: CaseContext) -> Section:
         for n in (0, workers):
             ctx.log(f"{label}: {len(tasks)} tasks, {'serial' if n == 0 else f'{n} workers'}")
             load.append(os.getloadavg()[0])
+            if n == 0:  # the serial run starts its child process as the workers do theirs
+                close_sandboxes()
             t0 = time.perf_counter()
             sw = run_sweep(tasks, folder / f"sweep{k}-workers{n}.jsonl", workers=n, limit=ctx.task_limit or limit,
                            progress=False)

@@ -33,7 +33,7 @@ from .child import recv, send
 from .record import DONE, FAILED, TIMEOUT, Record
 from .task import Task
 
-__all__ = ["Sandbox", "run_in_sandbox", "IMPORT_LIMIT", "BLAS_THREAD_VARIABLES"]
+__all__ = ["Sandbox", "run_in_sandbox", "close_sandboxes", "IMPORT_LIMIT", "BLAS_THREAD_VARIABLES"]
 
 # seconds allowed for starting the child and importing a row function's module (not part of the task's limit)
 IMPORT_LIMIT = 300.0
@@ -195,14 +195,23 @@ _SANDBOXES: dict[int, Sandbox] = {}
 _LOCK = threading.Lock()
 
 
-def _close_all() -> None:
+def close_sandboxes() -> None:
+    """End every sandbox of this process (their child processes exit); the next task in any thread
+    starts a fresh one.  Runs at exit; call it to make a timed sweep pay for starting its task
+    process, as a new worker does.
+
+    Examples
+    --------
+    >>> from cases.sweep import close_sandboxes
+    >>> close_sandboxes()          # nothing to end in a process that ran no task
+    """
     with _LOCK:
         for sb in _SANDBOXES.values():
             sb.close()
         _SANDBOXES.clear()
 
 
-atexit.register(_close_all)
+atexit.register(close_sandboxes)
 
 
 def run_in_sandbox(task: Task, limit: float | None, name: str | None = None) -> Record:
