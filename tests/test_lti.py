@@ -114,6 +114,23 @@ def test_hinfnorm_narrow_resonance(dt):
     assert g > 0.9 / (2 * zeta)
 
 
+def test_hinfnorm_global_peak_among_equal_ripples():
+    """Five resonances two decades apart whose peaks agree to 1e-3: the norm is the largest of
+    them, found by dense sampling around each (the sweep refines its ten largest local maxima and
+    the level-set polish settles the digits)."""
+    zeta, wns = 0.01, [1.0, 100.0, 1e4, 1e6, 1e8]
+    G = control.ss(control.tf([0.0], [1.0]))
+    for k, wn in enumerate(wns):
+        G = G + control.ss(control.tf([(1 + 1e-4 * k) * wn**2], [1, 2 * zeta * wn, wn**2]))
+    g, w = hinfnorm(G)
+    fine = max(np.abs(freqresp(G, np.geomspace(wn * 0.99, wn * 1.01, 20001))[:, 0, 0]).max() for wn in wns)
+    # tol: a sampled peak never exceeds the true one; AB13DD's accuracy (1e-10) ×10
+    assert g >= fine * (1 - 1e-9)
+    # tol: the grid samples each ±1 % window at relative steps of 1e-6, i.e. (1e-6 / ζ)² = 1e-8 of
+    # the peak; 1e-7 with AB13DD's 1e-10
+    assert g == pytest.approx(fine, rel=1e-7)
+
+
 def test_discrete_h2_includes_feedthrough():
     G = control.ss([[0.5]], [[1.0]], [[1.0]], [[2.0]], 1.0)
     # impulse response 2, 1, 0.5, 0.25, ... -> squared sum 4 + 1/(1 - 0.25)

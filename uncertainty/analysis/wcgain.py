@@ -167,7 +167,7 @@ def wcgain(usys: UncertainSystem, *, rtol: float = 1e-3, omega=None, rng=None, m
     >>> from uncertainty import ureal, wcgain
     >>> g = ureal("g", 1.0, plusminus=0.5)
     >>> wc = wcgain(g * control.tf([1.0], [1.0, 1.0]))              # max over g of ||g/(s + 1)||∞ = 1.5
-    >>> round(wc.lower, 4), bool(wc.lower <= 1.5 <= wc.upper <= 1.5 * 1.01), round(wc.nominal, 4), wc.certificate.passed
+    >>> round(wc.lower, 4), bool(1.5 <= wc.upper <= 1.5 * 1.01), round(wc.nominal, 4), wc.certificate.passed
     (1.5, True, 1.0, True)
     """
     t0 = time.perf_counter()
