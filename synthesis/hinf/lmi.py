@@ -401,7 +401,8 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
 def _retry_reason(res: SynthesisResult) -> str | None:
     """Why another performance split is worth solving, or ``None``.  Only numerics justify one: no
     certified controller, no point from the elimination LMI, or a certified γ that misses the
-    elimination LMI's own γ by more than ``gap_tol`` (the reconstruction lost accuracy).  A weak
+    elimination LMI's own γ by more than ``gap_tol`` of the larger of that γ and the γ unit ``c``
+    (the reconstruction lost accuracy).  A weak
     lower bound never does: re-solving cannot improve a bound."""
     if res.status in (OPTIMAL, INFEASIBLE):
         return None
@@ -410,9 +411,12 @@ def _retry_reason(res: SynthesisResult) -> str | None:
     level = res.info.get("gamma_elimination", np.nan)
     if not np.isfinite(level):
         return "no point from the elimination LMI"
-    if res.gamma > level * (1 + res.gap_tol):
+    # relative to γ, and to the unit c the LMIs are solved in where γ is far below it (an optimum
+    # near 0, which no split can resolve better than the solve's own accuracy in that unit)
+    slack = res.gap_tol * max(level, res.info.get("gamma_scale", 0.0))
+    if res.gamma > level + slack:
         return (f"the certified γ {res.gamma:.10g} misses the elimination LMI's {level:.10g} by more than "
-                f"gap_tol = {res.gap_tol:g}")
+                f"gap_tol = {res.gap_tol:g} of max(γ, the γ unit {res.info.get('gamma_scale', 0.0):.6g})")
     return None
 
 
