@@ -88,12 +88,13 @@ def _gamma_cell(rec) -> str:
 
 
 def _solve_cells(row) -> list:
-    """SDP solves, seconds inside the solvers, total/solver and the winning bound of an LMI cell."""
+    """SDP solves, seconds inside the solvers, total/solver, the winning bound and the controller's
+    source of an LMI cell."""
     if row is None or row.get("sdp_solves") is None:
-        return [None, None, None, None]
+        return [None, None, None, None, None]
     inside = row["solver_seconds"]
     ratio = row["seconds"] / inside if inside and row["seconds"] is not None else None
-    return [row["sdp_solves"], inside, ratio, row.get("bound")]
+    return [row["sdp_solves"], inside, ratio, row.get("bound"), row.get("controller")]
 
 
 def _time_ratio(lmi, ric) -> float | None:
@@ -121,7 +122,7 @@ def run(ctx: CaseContext) -> Section:
         lab = _column_label(m, s)
         header += [f"γ {lab}", f"gap {lab}", f"s {lab}"]
         if m == "lmi":
-            header += [f"SDPs {lab}", f"s in solver {lab}", f"total/solver {lab}", f"bound {lab}"]
+            header += [f"SDPs {lab}", f"s in solver {lab}", f"total/solver {lab}", f"bound {lab}", f"K {lab}"]
     if ("lmi", "") in cols:
         header += ["LMI/Riccati time (regular)"]
     rows, gam, sec = [], [], []
@@ -168,7 +169,10 @@ def run(ctx: CaseContext) -> Section:
              "the plant); 'refused' names the assumption that fails even then. gap: γ/γ_lower − 1 where the result "
              "carries a proven lower bound (— otherwise); bound: which proven lower bound gave it (riccati test; "
              "full information / full control test: the existence test of the plant with the state measured, "
-             "resp. controlled, which a singular plant's side still meets; lmi dual; parrott). s: the synthesis's own wall time; SDPs: how many SDPs the LMI synthesis solved; "
+             "resp. controlled, which a singular plant's side still meets; lmi dual; parrott). K: where an LMI cell's "
+             "controller came from — its own reconstruction (LMI) or, on a singular plant, the incumbent its search "
+             "starts from (ε-reg. Riccati: the ε-regularised plant's central controller, ε down from 1e-3 in the "
+             "normalised plant's units while it improves, certified on the plant itself). s: the synthesis's own wall time; SDPs: how many SDPs the LMI synthesis solved; "
              "s in solver: the seconds inside the SDP solvers; total/solver: the cell's time over that (targets "
              "≤ 1.5, ≤ 6 SDPs on regular plants, LMI ≤ 5× Riccati on regular plants with n ≤ 20). Every SDP solver "
              "runs with the tolerances `synthesis.core.solve` sets for it. Sweep: "

@@ -16,7 +16,7 @@ import control
 import numpy as np
 import scipy.io
 
-from synthesis.fullorder import AssumptionError, check_riccati_assumptions
+from synthesis.fullorder import AssumptionError, check_riccati_assumptions, regularised_plant
 from synthesis.lti import partition
 
 __all__ = ["DATA_DIR", "plant_names", "load_plant", "Regularity", "regularity", "regularized_plant"]
@@ -104,22 +104,12 @@ def regularity(P, nmeas: int, ncon: int) -> Regularity:
 
 
 def regularized_plant(P, nmeas: int, ncon: int, eps: float = 1e-5) -> tuple[control.StateSpace, int, int]:
-    """The ε-regularised plant: extra performance outputs ``ε u`` and extra disturbance inputs
+    """The ε-regularised plant (:func:`synthesis.fullorder.regularised_plant` of the partitioned
+    ``P``, ε in ``P``'s own units): extra performance outputs ``ε u`` and extra disturbance inputs
     ``ε v`` on the measurements, so that ``[D12; ε I]`` has full column rank and ``[D21, ε I]`` full
     row rank (and the boundary-zero conditions hold).  Inputs ``[w; v; u]``, outputs ``[z; ε u; y]``.
 
     Its optimal γ is at least that of ``P`` (channels are only added), and a controller for it
     achieves no more than its γ on ``P``.
     """
-    if not (np.isfinite(eps) and eps > 0):
-        raise ValueError(f"eps must be a positive finite number, got {eps!r}")
-    g = partition(P, nmeas, ncon)
-    nz, nw, nu, ny, n = g.nz, g.nw, g.nu, g.ny, g.nx
-    reg = g.replace(
-        B1=np.hstack([g.B1, np.zeros((n, ny))]),
-        C1=np.vstack([g.C1, np.zeros((nu, n))]),
-        D11=np.block([[g.D11, np.zeros((nz, ny))], [np.zeros((nu, nw)), np.zeros((nu, ny))]]),
-        D12=np.vstack([g.D12, eps * np.eye(nu)]),
-        D21=np.hstack([g.D21, eps * np.eye(ny)]),
-    )
-    return reg.ss(), nmeas, ncon
+    return regularised_plant(partition(P, nmeas, ncon), eps).ss(), nmeas, ncon

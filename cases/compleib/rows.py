@@ -31,7 +31,8 @@ def hinf_row(task) -> dict:
     proven lower bound) and ``gap = gamma/gamma_lower − 1`` (``None`` when not finite), ``status``, ``certified``, ``seconds`` (the synthesis's
     own wall time), ``regularized``, and ``refused`` (the assumption that stopped the method) or
     ``None``; for the LMI method ``sdp_solves`` (how many SDPs the synthesis solved),
-    ``solver_seconds`` (the time inside the SDP solvers) and ``bound`` (which proven lower bound won).
+    ``solver_seconds`` (the time inside the SDP solvers), ``bound`` (which proven lower bound won) and
+    ``controller`` (``"LMI"``, or ``"ε-reg. Riccati"`` when the incumbent of a singular plant won).
     """
     P, nmeas, ncon = task.data
     regularized = False
@@ -46,7 +47,7 @@ def hinf_row(task) -> dict:
     except AssumptionError as exc:
         return {"gamma": None, "gamma_lower": None, "gap": None, "status": "refused", "certified": False,
                 "seconds": None, "regularized": regularized, "refused": str(exc), "sdp_solves": None,
-                "solver_seconds": None, "bound": None}
+                "solver_seconds": None, "bound": None, "controller": None}
     certified = bool(r.certificate.passed)
     solves = r.info.get("solves") if isinstance(r.info, dict) else None
     return {"gamma": _finite_or_none(r.gamma) if certified else None,
@@ -55,4 +56,11 @@ def hinf_row(task) -> dict:
             "regularized": regularized, "refused": None,
             "sdp_solves": None if solves is None else len(solves),
             "solver_seconds": None if solves is None else float(r.info.get("solver_seconds", 0.0)),
-            "bound": str(r.lower_bound.method)}
+            "bound": str(r.lower_bound.method), "controller": _controller_source(r)}
+
+
+def _controller_source(r) -> str | None:
+    """Where an LMI result's controller came from (``None`` for the Riccati method)."""
+    if r.method != "lmi" or r.K is None:
+        return None
+    return "ε-reg. Riccati" if "regularised" in str(r.info.get("controller", "")) else "LMI"

@@ -28,6 +28,7 @@ from ..core.candidates import LevelSearch, certify_normalized
 from ..fullorder.sgc import LmiVariables, lmi_variables, reconstruct_controller, sym
 from ..lti import GeneralizedPlant, ss_from_matrices
 from ..fullorder.normalize import DATA_SCALE, NormalizedPlant, normalize_plant, retry_splits
+from ..fullorder.regularise import regularised_plant
 from ..core.result import LowerBound, SynthesisResult, certified_better, make_result
 from ..core.solve import solve_sdp
 from .optimum import h2_optimum
@@ -81,13 +82,6 @@ def _delta_form(g: GeneralizedPlant) -> GeneralizedPlant:
     return g.replace(A=(g.A - np.eye(g.nx)) / dt, B1=g.B1 / dt, B2=g.B2 / dt, dt=0.0)
 
 
-def _regularised(g: GeneralizedPlant, eps: float) -> GeneralizedPlant:
-    n, nz, nw, nu, ny = g.nx, g.nz, g.nw, g.nu, g.ny
-    return g.replace(B1=np.hstack([g.B1, np.zeros((n, ny))]), C1=np.vstack([g.C1, np.zeros((nu, n))]),
-                     D11=np.block([[g.D11, np.zeros((nz, ny))], [np.zeros((nu, nw + ny))]]),
-                     D12=np.vstack([g.D12, eps * np.eye(nu)]), D21=np.hstack([g.D21, eps * np.eye(ny)]))
-
-
 def h2_lower_bound(g: GeneralizedPlant) -> tuple[LowerBound, float]:
     """``(proven lower bound, γ-normalisation)`` for ``g``: the closed-form optimum when ``g`` is
     regular (it is then the bound), else that of the ε-regularised plant (only the normalisation)."""
@@ -108,7 +102,7 @@ def h2_lower_bound(g: GeneralizedPlant) -> tuple[LowerBound, float]:
             return (LowerBound(val, "h2 riccati", detail=f"{opt} (normalisation {c0:.6g})", evidence=opt),
                     max(opt.value * c0, 1e-300))
     try:
-        gr = normalize_plant(_regularised(gn, _REGULARISATION), orthonormal=True, gamma_scale=DATA_SCALE)
+        gr = normalize_plant(regularised_plant(gn, _REGULARISATION), orthonormal=True, gamma_scale=DATA_SCALE)
         scale = h2_optimum(gr.g).value * gr.gamma_scale * c0
     except (np.linalg.LinAlgError, ValueError):
         scale = c0

@@ -12,6 +12,10 @@
    (DPP) problem for all back-offs ``b`` — solved for the point farthest inside the coupling
    constraint, reconstructed by SGC eq. (2.12), mapped back and certified; ``b`` grows ×10 only
    while the certificate fails.
+   A singular plant's controller search starts from an incumbent built by Riccati equations alone,
+   the central controller of the ε-regularised plant
+   (:mod:`synthesis.hinf.regularised_candidate`), certified on the plant itself: a level that does
+   not improve on it ends the search, and no level is solved when it already meets the target.
 4. The lower bound is the best proven one of: the Riccati existence test (regular plants,
    :mod:`synthesis.hinf.riccati`), the full-information and full-control tests (singular plants,
    :mod:`synthesis.hinf.relaxation_bound`), the multipliers of the elimination LMI made exactly dual
@@ -32,6 +36,7 @@ from ..core.certificate import Certificate, Check
 from ..fullorder.sgc import LmiVariables, PoleRegion, lmi_variables, reconstruct_controller
 from ..lti import GeneralizedPlant
 from ..fullorder.normalize import DATA_SCALE, NormalizedPlant, normalize_plant, retry_splits
+from ..fullorder.regularise import regularised_plant
 from ..core.result import LowerBound, SynthesisResult, certified_better, make_result
 from ..core.solve import RECHECKED, SolveRecord, solve_lmi, solve_sdp, structured_options
 from ..core.structured import to_cvxpy
@@ -42,6 +47,7 @@ from .reconstruct import controller_variables, feedthrough
 from ..core.candidates import LevelSearch, certify_normalized
 from .pointwise_bound import pointwise_parrott_bound, unstable_region_bound
 from .relaxation_bound import RelaxationBound, relaxation_bound
+from .regularised_candidate import RegularisedIncumbent, regularised_incumbent
 from .riccati import riccati_bracket
 from ..fullorder.bounded_real import coupling_problem, hinf_lmi_constraints
 
@@ -136,19 +142,6 @@ def _is_regular(g: GeneralizedPlant, gn: GeneralizedPlant, bilinear: bool) -> bo
     return True
 
 
-def _regularised(gn: GeneralizedPlant, eps: float) -> GeneralizedPlant:
-    """``gn`` with extra outputs ``ε u`` and inputs ``ε v`` (``D12``, ``D21`` then have full rank):
-    its optimum is an upper bound of ``gn``'s and sets the γ-normalisation of a singular plant."""
-    nz, nw, nu, ny, n = gn.nz, gn.nw, gn.nu, gn.ny, gn.nx
-    return gn.replace(
-        B1=np.hstack([gn.B1, np.zeros((n, ny))]),
-        C1=np.vstack([gn.C1, np.zeros((nu, n))]),
-        D11=np.block([[gn.D11, np.zeros((nz, ny))], [np.zeros((nu, nw + ny))]]),
-        D12=np.vstack([gn.D12, eps * np.eye(nu)]),
-        D21=np.hstack([gn.D21, eps * np.eye(ny)]),
-    )
-
-
 def _gamma_scale(g: GeneralizedPlant, regular: bool) -> tuple[float, Any]:
     """The γ-normalisation ``c`` and, for a regular plant, the fine Riccati bracket."""
     if regular:
@@ -159,7 +152,7 @@ def _gamma_scale(g: GeneralizedPlant, regular: bool) -> tuple[float, Any]:
                                gtol=_BRACKET_GTOL, hint=(coarse.lower_value * nrm.gamma_scale / c, 1.0))
         return c, fine
     base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
-    gr = _regularised(base.g, _REGULARISATION)
+    gr = regularised_plant(base.g, _REGULARISATION)
     try:
         gr_n = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
         return riccati_bracket(gr_n.g, gtol=1e-2).upper.gamma * gr_n.gamma_scale * base.gamma_scale, None
@@ -263,14 +256,30 @@ def _interior_point(path: tuple, level: float, upper: float):
     return min(inside, key=lambda p: p[0]) if inside else None
 
 
+def _offer_incumbent(search: LevelSearch, attempts: list, incumbent: RegularisedIncumbent | None) -> None:
+    """Offer the incumbent controller (if any) to a level search: it is kept if it is certified
+    better than what the search holds; the offer is logged in ``attempts``."""
+    if incumbent is None or incumbent.controller is None:
+        return
+    cd = incumbent.controller
+    search.offer([cd], incumbent.level)
+    attempts.append({"gamma": incumbent.level, "reason": "incumbent", "point": "ε-regularised Riccati",
+                     "candidates": [(cd.label, cd.achieved, cd.passed)]})
+
+
 def _controller_elimination(nrm: NormalizedPlant, lmi: EliminationLmi, P_ss, g, levels, solver, solver_opts,
-                            scale, target: float, solves: list, path: tuple = ()):
+                            scale, target: float, solves: list, path: tuple = (),
+                            incumbent: RegularisedIncumbent | None = None):
     """Controllers from centred elimination solutions (:mod:`synthesis.hinf.reconstruct`), level by
     level, the best certified kept; every SDP's record goes to ``solves`` with its purpose.  At
     each level an interior iterate of the elimination solve (``path``) between it and the next
     level is tried first; a centring SDP is solved only when there is none or its controller
-    fails.  Returns ``(search, attempts, problem)``."""
+    fails.  The search starts from ``incumbent``'s controller, so the first certified level that
+    does not improve on it ends the search.  Returns ``(search, attempts, problem, own)``, ``own``
+    whether a level of this search certified a controller."""
     search, attempts = LevelSearch(target=target), []
+    _offer_incumbent(search, attempts, incumbent)
+    own = False
     Dh = None
     # the problem a user inspects: the elimination LMI the back-off levels refer to (unsolved)
     prob = to_cvxpy(elimination_program(lmi)).problem
@@ -284,8 +293,8 @@ def _controller_elimination(nrm: NormalizedPlant, lmi: EliminationLmi, P_ss, g, 
     for i, (level, kind, pt) in enumerate(tries):
         if search.done:
             break
-        if kind == "centring" and i > 0 and tries[i - 1][0] >= level and "candidates" in attempts[-1] \
-                and search.best is not None and search.best.passed:
+        if kind == "centring" and i > 0 and tries[i - 1][0] >= level \
+                and any(passed for _, _, passed in attempts[-1].get("candidates", ())):
             continue  # the iterate at this level already gave a certified controller
         why = "first back-off level" if i == 0 else _next_level_reason(attempts[-1], search)
         entry = {"gamma": level * nrm.gamma_scale, "reason": why, "point": kind}
@@ -322,8 +331,9 @@ def _controller_elimination(nrm: NormalizedPlant, lmi: EliminationLmi, P_ss, g, 
             continue
         cands = certify_normalized(nrm, Kn, P_ss, g, "hinf")
         entry.update(kinfo, candidates=[(cd.label, cd.achieved, cd.passed) for cd in cands])
+        own = own or any(cd.passed for cd in cands)
         search.offer(cands, level * nrm.gamma_scale)
-    return search, attempts, prob
+    return search, attempts, prob, own
 
 
 def _next_level_reason(last: dict, search: LevelSearch) -> str:
@@ -340,6 +350,8 @@ def _finish(search, attempts, prob, common, info, v, setup, t0) -> SynthesisResu
     info["controller_attempts"] = attempts
     seconds = time.perf_counter() - t0
     best = search.best
+    if best is not None:
+        info["controller"] = best.label  # which candidate the answer is (reconstruction or incumbent)
     if best is None:
         cert = Certificate((Check("controller reconstruction", False,
                                   detail="; ".join(f"γ={a['gamma']:.6g}: {a['status']}" for a in attempts)),))
@@ -378,12 +390,15 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     parrott = pointwise_parrott_bound(g_c)
     # inside the unstable region only where no Riccati test bounds the optimum: a singular plant
     region = unstable_region_bound(g_c) if bracket is None or bracket.lower is None else (0.0, None, "none")
+    # a singular plant's controller from Riccati equations alone (the ε-regularised plant's central
+    # controller), once per plant: the incumbent each split's reconstruction has to beat
+    incumbent = regularised_incumbent(g, P_ss) if not regular and gamma is None else None
     best, tries, solves = None, [], []
     reason = "first split"
     for split in retry_splits(g.nx):
         res = _lmi_hinf_split(P_ss, g, solver=solver, solver_opts=solver_opts, gamma=gamma, gap_tol=gap_tol,
                               t0=t0, discrete=discrete, regular=regular, c=c, bracket=bracket, relaxed=relaxed,
-                              parrott=parrott, region=region, split=split)
+                              parrott=parrott, region=region, split=split, incumbent=incumbent)
         solves += res.info["solves"]
         tries.append({"split": split, "gamma": res.gamma, "status": res.status, "reason": reason})
         if best is None or certified_better(res.certificate.passed, res.gamma, best.certificate.passed, best.gamma):
@@ -392,6 +407,8 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
         if reason is None:
             break
     best.info["splits"] = tries
+    if incumbent is not None:
+        best.info["regularised"] = incumbent.tries
     best.info["solves"] = solves
     best.info["solver_seconds"] = float(sum(r.solver_seconds for r in solves if np.isfinite(r.solver_seconds)))
     # the time of the whole synthesis, every split included (the kept result was built earlier)
@@ -425,7 +442,8 @@ _BALANCE_WORTHWHILE = 10.0
 
 
 def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, gap_tol, t0, discrete, regular, c,
-                    bracket, relaxed, parrott, region, split) -> SynthesisResult:
+                    bracket, relaxed, parrott, region, split,
+                    incumbent: RegularisedIncumbent | None = None) -> SynthesisResult:
     bilinear = g.dt > 0 and discrete == "bilinear"
     nrm1 = normalize_plant(g, bilinear=bilinear, orthonormal=False, gamma_scale=c, split=split)
     info: dict = {"regular": regular, "gamma_scale": c, "split": split, "passes": []}
@@ -465,6 +483,15 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
                                   detail=f"no controller achieves gamma <= {gamma:g}: {lb}"),))
         return make_result(K=None, gamma=np.inf, closed_loop=None, certificate=cert, failure=INFEASIBLE,
                            seconds=time.perf_counter() - t0, info=info, variables=v, setup=setup, **common)
+    target = lb.value * (1 + 0.1 * gap_tol)
+    lmi_c = best_pass.lmi if bilinear or g.dt == 0 else elimination_lmi(nrm.g)
+    inc = incumbent.controller if incumbent is not None else None
+    if inc is not None and inc.passed and (not best_pass.record.has_point or inc.achieved <= target):
+        # the incumbent is the answer: it meets the target the level search stops at, or the
+        # elimination LMI gave no point to reconstruct from
+        search, attempts = LevelSearch(target=target), []
+        _offer_incumbent(search, attempts, incumbent)
+        return _finish(search, attempts, to_cvxpy(elimination_program(lmi_c)).problem, common, info, v, setup, t0)
     if not best_pass.record.has_point and gamma is None:
         cert = Certificate((Check("elimination LMI solved", False, detail=f"{best_pass.record.status}: {best_pass.record.message}"),))
         return make_result(K=None, gamma=np.inf, closed_loop=None, certificate=cert, seconds=time.perf_counter() - t0,
@@ -473,14 +500,13 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
     levels = [base * (1 + b) for b in _BACKOFFS] if gamma is None else [gamma / c]
     scale = max(1.0, float(np.max(np.abs(best_pass.R))), float(np.max(np.abs(best_pass.S)))) \
         if best_pass.R is not None else 1e3
-    target = lb.value * (1 + 0.1 * gap_tol)
-    lmi_c = best_pass.lmi if bilinear or g.dt == 0 else elimination_lmi(nrm.g)
-    search, attempts, prob = _controller_elimination(nrm, lmi_c, P_ss, g, levels, solver, solver_opts, scale,
-                                                     target, solves,
-                                                     path=best_pass.path if lmi_c is best_pass.lmi else ())
-    if (search.best is None or not search.best.passed) and nrm.g.nx <= _SGC_MAX_ORDER:
+    search, attempts, prob, own = _controller_elimination(nrm, lmi_c, P_ss, g, levels, solver, solver_opts, scale,
+                                                          target, solves,
+                                                          path=best_pass.path if lmi_c is best_pass.lmi else (),
+                                                          incumbent=incumbent)
+    if not own and nrm.g.nx <= _SGC_MAX_ORDER:
         # the SGC LMI at the same levels as a second route (small plants: cheap, and it needs no
-        # strictly feasible elimination point)
+        # strictly feasible elimination point); also with an incumbent, which it may beat
         search2, attempts2, prob2 = _controller(nrm, v, P_ss, g, levels, (), solver, solver_opts, scale, (),
                                                 target=target, solves=solves,
                                                 why="no certified controller from the elimination solutions")

@@ -1,0 +1,130 @@
+"""A controller of a singular H∞ problem from Riccati equations alone: the central controller of
+the ε-regularised plant, certified on the original one.
+
+The ε-regularised plant :math:`P_ε` (:func:`synthesis.fullorder.regularised_plant`) is regular, so
+the Riccati γ-iteration brackets its optimum γ_ε and SLICOT SB10FD gives its central controller
+``K`` just above it.  ``K`` is a controller of the original plant ``P`` (same ``u``, ``y``) and
+``‖T(P, K)‖∞ ≤ ‖T(P_ε, K)‖∞`` (the original closed loop is a sub-block), so certified on ``P`` it
+is an upper bound of the singular optimum reached without any SDP — the incumbent that the LMI
+path's own reconstruction (a back-off above the elimination optimum) has to beat.
+
+γ_ε falls towards the original infimum as ε → 0, while the central controller's gain grows and
+its closed loop loses digits; ε is therefore decreased tenfold from 10⁻³ (in the normalised
+plant's units, so the ladder does not depend on the user's units) only while the certified norm
+improves.  Nothing is claimed from the regularised plant itself: the certificate on ``P`` is the
+answer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.candidates import LevelSearch, certify_normalized
+from ..core.result import Certified, certified_better
+from ..fullorder.assumptions import AssumptionError
+from ..fullorder.normalize import DATA_SCALE, NormalizedPlant, normalize_plant
+from ..fullorder.regularise import regularised_plant
+from ..lti import GeneralizedPlant
+from .riccati import central_controller, riccati_bracket
+
+__all__ = ["EPS_LADDER", "RegularisedTry", "RegularisedIncumbent", "regularised_incumbent"]
+
+EPS_LADDER = (1e-3, 1e-4, 1e-5, 1e-6)   # ε in the normalised plant's units, tried in turn
+_GTOL = 1e-7                            # relative width of the regularised plant's bracket
+_BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)  # central controllers at γ_ε (1 + b), b in turn
+
+
+@dataclass(frozen=True)
+class RegularisedTry:
+    """One ε of the ladder: the upper end of the regularised plant's bracket (γ_ε, original
+    units; NaN when it could not be bracketed), the best norm certified on the original plant
+    (``inf`` if none), the Riccati tests spent, and what stopped it (empty when nothing did)."""
+
+    eps: float
+    gamma_regularised: float
+    achieved: float
+    tests: int
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class RegularisedIncumbent:
+    """The kept controller (``None`` if none was certified), the ε (normalised units) and the level
+    γ_ε (1 + b) (original units) it was built at (NaN without one), and the ladder's record."""
+
+    controller: Certified | None
+    eps: float
+    level: float
+    tries: tuple[RegularisedTry, ...]
+
+
+def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER) -> RegularisedIncumbent:
+    """The best certified central controller of the ε-regularised plant over ``eps_ladder`` (see
+    the module docstring), with the level it was built at and the ladder's record.
+
+    ``g`` is the partitioned plant ``P_ss`` (continuous or discrete; a discrete plant is regularised
+    in its bilinear image, which preserves the H∞ norm).  The ladder stops at the first ε whose
+    certified norm does not improve on the previous one, or whose regularised plant the Riccati
+    iteration cannot bracket.
+
+    Examples
+    --------
+    >>> from synthesis import partition
+    >>> from synthesis.hinf import regularised_incumbent
+    >>> from synthesis.reference import singular_d12
+    >>> P, ny, nu = singular_d12()
+    >>> best = regularised_incumbent(partition(P, ny, nu), P).controller
+    >>> bool(best.passed), round(best.achieved, 5)      # the singular optimum is 1/sqrt(5)
+    (True, 0.44721)
+    """
+    base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
+    best: Certified | None = None
+    kept_eps, level, tries = np.nan, np.nan, []
+    for eps in eps_ladder:
+        try:
+            cand, lv, t = _central_at(base, float(eps), P_ss, g)
+        except (ValueError, AssumptionError, np.linalg.LinAlgError) as exc:
+            tries.append(RegularisedTry(float(eps), np.nan, np.inf, 0, f"regularised plant not bracketed: {exc}"))
+            break
+        if cand is None or not cand.passed:
+            tries.append(dataclasses.replace(t, detail="no central controller certified"))
+            break
+        if best is not None and not certified_better(True, cand.achieved, True, best.achieved):
+            tries.append(dataclasses.replace(t, detail=f"no better than ε = {tries[-1].eps:g}"))
+            break
+        tries.append(t)
+        best, kept_eps, level = cand, float(eps), lv
+    return RegularisedIncumbent(best, kept_eps, level, tuple(tries))
+
+
+def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant) -> tuple[Certified | None, float,
+                                                                                     RegularisedTry]:
+    """The best certified central controller of ``base.g`` regularised with ``eps``: a coarse
+    bracket fixes the γ-normalisation, a fine one (relative width ``_GTOL``) runs at γ ≈ 1, and the
+    back-offs ``_BACKOFFS`` are tried until one does not improve (:class:`LevelSearch`).  Returns
+    the controller, its level (original units) and the record."""
+    gr = regularised_plant(base.g, eps)
+    n0 = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
+    coarse = riccati_bracket(n0.g, gtol=1e-2)
+    c = coarse.upper.gamma * n0.gamma_scale
+    n1 = normalize_plant(gr, orthonormal=True, gamma_scale=c)
+    fine = riccati_bracket(n1.g, gtol=_GTOL, hint=(coarse.lower_value * n0.gamma_scale / c, 1.0))
+    unit = c * base.gamma_scale  # a γ of n1.g in the original plant's units
+    search = LevelSearch()
+    for b in _BACKOFFS:
+        level = fine.upper.gamma * (1 + b)
+        Kn = central_controller(n1.g, level)
+        if Kn is None:
+            continue
+        label = f"central controller of the ε-regularised plant (ε = {eps:g}) at γ_ε (1 + {b:g})"
+        cands = [dataclasses.replace(cd, label=f"{label}, {cd.label}")
+                 for cd in certify_normalized(n1, Kn, P_ss, g, "hinf", back=base.controller)]
+        search.offer(cands, level * unit)
+        if search.done:
+            break
+    best = search.best
+    achieved = best.achieved if best is not None and best.passed else np.inf
+    return best, search.level, RegularisedTry(eps, fine.upper.gamma * unit, achieved, coarse.tests + fine.tests)
