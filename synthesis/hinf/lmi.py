@@ -47,14 +47,16 @@ from .reconstruct import controller_variables, feedthrough
 from ..core.candidates import LevelSearch, certify_normalized
 from .pointwise_bound import pointwise_parrott_bound, unstable_region_bound
 from .relaxation_bound import RelaxationBound, relaxation_bound
-from .regularised_candidate import RegularisedIncumbent, regularised_incumbent
+from .regularised_candidate import EPS_LADDER, RegularisedIncumbent, regularised_incumbent
 from .riccati import riccati_bracket
 from ..fullorder.bounded_real import coupling_problem, hinf_lmi_constraints
 
 __all__ = ["lmi_hinf", "LmiSetup", "EliminationSolve", "solve_elimination", "balancing_transform", "fixed_modes"]
 
 _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3)
-_REGULARISATION = 1e-3  # ε of the regularised plant that only sets the γ-normalisation
+# ε of the regularised plant that sets a singular plant's γ-normalisation: the incumbent ladder's
+# first, whose coarse bracket then serves both
+_REGULARISATION = EPS_LADDER[0]
 # relative width of the Riccati bracket of a regular plant: ten times finer than the 1e-5 accuracy
 # the controller search aims at (each halving of the width costs one Riccati test)
 _BRACKET_GTOL = 1e-7
@@ -142,22 +144,26 @@ def _is_regular(g: GeneralizedPlant, gn: GeneralizedPlant, bilinear: bool) -> bo
     return True
 
 
-def _gamma_scale(g: GeneralizedPlant, regular: bool) -> tuple[float, Any]:
-    """The γ-normalisation ``c`` and, for a regular plant, the fine Riccati bracket."""
+def _gamma_scale(g: GeneralizedPlant, regular: bool) -> tuple[float, Any, float | None]:
+    """The γ-normalisation ``c``, for a regular plant the fine Riccati bracket (else ``None``), and
+    for a singular one the upper end of the coarse (1 %) bracket of its ε-regularised plant
+    (ε = ``_REGULARISATION``), which is then ``c`` (``None`` and ``c = 1`` when that plant cannot
+    be bracketed)."""
     if regular:
         nrm = normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=DATA_SCALE)
         coarse = riccati_bracket(nrm.g, gtol=1e-2)
         c = coarse.upper.gamma * nrm.gamma_scale
         fine = riccati_bracket(normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g,
                                gtol=_BRACKET_GTOL, hint=(coarse.lower_value * nrm.gamma_scale / c, 1.0))
-        return c, fine
+        return c, fine, None
     base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
     gr = regularised_plant(base.g, _REGULARISATION)
     try:
         gr_n = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
-        return riccati_bracket(gr_n.g, gtol=1e-2).upper.gamma * gr_n.gamma_scale * base.gamma_scale, None
+        c = riccati_bracket(gr_n.g, gtol=1e-2).upper.gamma * gr_n.gamma_scale * base.gamma_scale
+        return c, None, c
     except (ValueError, AssumptionError, np.linalg.LinAlgError):
-        return 1.0, None
+        return 1.0, None, None
 
 
 @dataclass(frozen=True)
@@ -380,7 +386,7 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     check_stabilizable_detectable(g)
     nrm0 = normalize_plant(g, bilinear=g.dt > 0, orthonormal=False)
     regular = _is_regular(g, nrm0.g, g.dt > 0)
-    c, bracket = _gamma_scale(g, regular)
+    c, bracket, c_regularised = _gamma_scale(g, regular)
     # a singular plant's Riccati-type bound: the relaxation of its singular side (once per plant)
     relaxed = None if regular else relaxation_bound(
         normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g)
@@ -392,7 +398,9 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     region = unstable_region_bound(g_c) if bracket is None or bracket.lower is None else (0.0, None, "none")
     # a singular plant's controller from Riccati equations alone (the ε-regularised plant's central
     # controller), once per plant: the incumbent each split's reconstruction has to beat
-    incumbent = regularised_incumbent(g, P_ss) if not regular and gamma is None else None
+    incumbent = None
+    if not regular and gamma is None:
+        incumbent = regularised_incumbent(g, P_ss, scale=c_regularised)  # its first coarse bracket is c's
     best, tries, solves = None, [], []
     reason = "first split"
     for split in retry_splits(g.nx):

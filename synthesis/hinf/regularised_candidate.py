@@ -11,7 +11,7 @@ path's own reconstruction (a back-off above the elimination optimum) has to beat
 γ_ε falls towards the original infimum as ε → 0, while the central controller's gain grows and
 its closed loop loses digits; ε is therefore decreased tenfold from 10⁻³ (in the normalised
 plant's units, so the ladder does not depend on the user's units) only while the certified norm
-improves.  Nothing is claimed from the regularised plant itself: the certificate on ``P`` is the
+improves by more than the bracket's relative width (10⁻⁶).  Nothing is claimed from the regularised plant itself: the certificate on ``P`` is the
 answer.
 """
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.candidates import LevelSearch, certify_normalized
-from ..core.result import Certified, certified_better
+from ..core.result import Certified
 from ..fullorder.assumptions import AssumptionError
 from ..fullorder.normalize import DATA_SCALE, NormalizedPlant, normalize_plant
 from ..fullorder.regularise import regularised_plant
@@ -33,7 +33,7 @@ from .riccati import central_controller, riccati_bracket
 __all__ = ["EPS_LADDER", "RegularisedTry", "RegularisedIncumbent", "regularised_incumbent"]
 
 EPS_LADDER = (1e-3, 1e-4, 1e-5, 1e-6)   # ε in the normalised plant's units, tried in turn
-_GTOL = 1e-7                            # relative width of the regularised plant's bracket
+_GTOL = 1e-6                            # relative width of the regularised plant's bracket
 _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)  # central controllers at γ_ε (1 + b), b in turn
 
 
@@ -61,14 +61,17 @@ class RegularisedIncumbent:
     tries: tuple[RegularisedTry, ...]
 
 
-def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER) -> RegularisedIncumbent:
+def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER,
+                          scale: float | None = None) -> RegularisedIncumbent:
     """The best certified central controller of the ε-regularised plant over ``eps_ladder`` (see
     the module docstring), with the level it was built at and the ladder's record.
 
     ``g`` is the partitioned plant ``P_ss`` (continuous or discrete; a discrete plant is regularised
     in its bilinear image, which preserves the H∞ norm).  The ladder stops at the first ε whose
-    certified norm does not improve on the previous one, or whose regularised plant the Riccati
-    iteration cannot bracket.
+    certified norm does not improve on the previous one by more than the bracket's relative width
+    (that ε is not kept), or whose regularised plant the Riccati iteration cannot bracket.
+    ``scale``: an upper bound within 1 % of the first ε's optimum
+    (original units), when the caller has one; a coarse bracket finds it otherwise.
 
     Examples
     --------
@@ -83,36 +86,46 @@ def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER) -
     base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
     best: Certified | None = None
     kept_eps, level, tries = np.nan, np.nan, []
+    scale = None if scale is None else float(scale) / base.gamma_scale   # in base.g's units
     for eps in eps_ladder:
         try:
-            cand, lv, t = _central_at(base, float(eps), P_ss, g)
+            cand, lv, t, scale = _central_at(base, float(eps), P_ss, g, scale)
         except (ValueError, AssumptionError, np.linalg.LinAlgError) as exc:
             tries.append(RegularisedTry(float(eps), np.nan, np.inf, 0, f"regularised plant not bracketed: {exc}"))
             break
         if cand is None or not cand.passed:
             tries.append(dataclasses.replace(t, detail="no central controller certified"))
             break
-        if best is not None and not certified_better(True, cand.achieved, True, best.achieved):
-            tries.append(dataclasses.replace(t, detail=f"no better than ε = {tries[-1].eps:g}"))
+        if best is not None and not cand.achieved < best.achieved * (1 - _GTOL):
+            # an improvement within the bracket's width is no evidence that a smaller ε helps, and
+            # keeping the larger ε's controller then does not turn on that difference
+            tries.append(dataclasses.replace(t, detail=f"not better than ε = {tries[-1].eps:g} by {_GTOL:g}"))
             break
         tries.append(t)
         best, kept_eps, level = cand, float(eps), lv
     return RegularisedIncumbent(best, kept_eps, level, tuple(tries))
 
 
-def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant) -> tuple[Certified | None, float,
-                                                                                     RegularisedTry]:
-    """The best certified central controller of ``base.g`` regularised with ``eps``: a coarse
-    bracket fixes the γ-normalisation, a fine one (relative width ``_GTOL``) runs at γ ≈ 1, and the
-    back-offs ``_BACKOFFS`` are tried until one does not improve (:class:`LevelSearch`).  Returns
-    the controller, its level (original units) and the record."""
+def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant, scale: float | None = None):
+    """The best certified central controller of ``base.g`` regularised with ``eps``: a fine bracket
+    (relative width ``_GTOL``) at γ ≈ 1, then the back-offs ``_BACKOFFS`` until one does not
+    improve (:class:`LevelSearch`).  The γ-normalisation is ``scale`` (``base.g``'s units), the
+    previous, larger ε's optimum, with the bracket hinted just below it (γ_ε does not grow as ε
+    decreases: the added channels only shrink); without one, a coarse bracket fixes it.  Returns
+    the controller, its level (original units), the record and this ε's optimum in ``base.g``'s
+    units (the next ε's ``scale``)."""
     gr = regularised_plant(base.g, eps)
-    n0 = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
-    coarse = riccati_bracket(n0.g, gtol=1e-2)
-    c = coarse.upper.gamma * n0.gamma_scale
-    n1 = normalize_plant(gr, orthonormal=True, gamma_scale=c)
-    fine = riccati_bracket(n1.g, gtol=_GTOL, hint=(coarse.lower_value * n0.gamma_scale / c, 1.0))
-    unit = c * base.gamma_scale  # a γ of n1.g in the original plant's units
+    tests = 0
+    if scale is None:
+        n0 = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
+        coarse = riccati_bracket(n0.g, gtol=1e-2)
+        scale = coarse.upper.gamma * n0.gamma_scale
+        hint, tests = (coarse.lower_value * n0.gamma_scale / scale, 1.0), coarse.tests
+    else:
+        hint = (1.0 - 1e-2, 1.0)
+    n1 = normalize_plant(gr, orthonormal=True, gamma_scale=scale)
+    fine = riccati_bracket(n1.g, gtol=_GTOL, hint=hint)
+    unit = scale * base.gamma_scale  # a γ of n1.g in the original plant's units
     search = LevelSearch()
     for b in _BACKOFFS:
         level = fine.upper.gamma * (1 + b)
@@ -127,4 +140,5 @@ def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant) ->
             break
     best = search.best
     achieved = best.achieved if best is not None and best.passed else np.inf
-    return best, search.level, RegularisedTry(eps, fine.upper.gamma * unit, achieved, coarse.tests + fine.tests)
+    return (best, search.level, RegularisedTry(eps, fine.upper.gamma * unit, achieved, tests + fine.tests),
+            fine.upper.gamma * scale)
