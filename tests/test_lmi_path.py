@@ -126,3 +126,42 @@ def test_unstable_region_bound_exceeds_the_axis_bound_and_holds():
     r = hinfsyn(P, ny, nu, method="lmi")
     # tol: the same bound evaluated again inside hinfsyn, on the normalised plant (rounding ≪ 1e-9)
     assert r.certificate.passed and r.gamma_lower >= value * (1 - 1e-9) and r.gamma >= r.gamma_lower
+
+
+@pytest.mark.numerics
+def test_pointwise_bound_is_parrotts_value_and_bounds_every_constant_controller():
+    """At each frequency the bound is max(σ̄(U⊥ᴴ P11), σ̄(P11 V⊥)) with the complements computed
+    independently (SciPy's null_space), and no constant Q does better: σ̄(P11 + P12 Q P21) stays
+    above it for 300 random complex Q over six decades (Parrott 1978).  P12 (3×1) and P21 (1×3)
+    leave two-dimensional complements; with P21 = 0 the bound is σ̄(P11)."""
+    import scipy.linalg as sla
+
+    from synthesis import partition
+    from synthesis.hinf.pointwise_bound import pointwise_parrott
+    from tolerances import rounding
+
+    rng = np.random.default_rng(7)
+    n, nw, nu, nz, ny = 4, 3, 1, 3, 1
+    A = -np.diag([0.5, 1.0, 2.0, 4.0]) + 0.3 * rng.standard_normal((n, n))
+    D = np.block([[rng.standard_normal((nz, nw)), np.zeros((nz, nu))],
+                  [rng.standard_normal((ny, nw)), np.zeros((ny, nu))]])
+    g = partition(control.ss(A, rng.standard_normal((n, nw + nu)), rng.standard_normal((nz + ny, n)), D), ny, nu)
+    g0 = g.replace(C2=np.zeros_like(g.C2), D21=np.zeros_like(g.D21))
+    omega = np.array([0.0, 0.4, 1.3, 7.0])
+    for plant in (g, g0):
+        for w, value in zip(omega, pointwise_parrott(plant, omega)):
+            G = np.array(plant.ss()(1j * w))
+            P11, P12, P21 = G[:nz, :nw], G[:nz, nw:], G[nz:, :nw]
+            Uc, Vc = sla.null_space(P12.conj().T), sla.null_space(P21)
+            a = np.linalg.norm(Uc.conj().T @ P11, 2) if Uc.size else 0.0
+            b = np.linalg.norm(P11 @ Vc, 2) if Vc.size else 0.0
+            allowance = 1e3 * np.finfo(float).eps * np.linalg.norm(G, 2)
+            # tol: the bound subtracts its rounding allowance 1e3 ε ‖G‖; the two evaluations of the
+            # same projections differ by rounding of a few products of ‖G‖-sized matrices
+            assert value == pytest.approx(max(a, b) - allowance, abs=rounding(np.linalg.norm(G, 2), 1.0, nz + nw))
+            Q = (rng.standard_normal((300, nu, ny)) + 1j * rng.standard_normal((300, nu, ny))) \
+                * np.logspace(-3, 3, 300)[:, None, None]
+            closed = np.linalg.norm(P11[None] + P12[None] @ Q @ P21[None], 2, axis=(1, 2))
+            # tol: none beyond the bound's allowance 1e3 ε ‖G‖, which exceeds the rounding of σ̄ near
+            # the minimum (far from it σ̄ is much larger than the bound)
+            assert closed.min() >= value

@@ -43,18 +43,38 @@ __all__ = ["pointwise_parrott", "pointwise_parrott_bound", "parrott_at_infinity"
 _EPS = np.finfo(float).eps
 
 
-def _complement(M: np.ndarray) -> np.ndarray:
-    """Orthonormal basis of the orthogonal complement of the range of ``M`` (rows × k)."""
-    U, s, _ = np.linalg.svd(M, full_matrices=True)
-    r = int(np.sum(s > max(M.shape) * _EPS * (s[0] if s.size else 0.0)))
-    return U[:, r:]
+def _complement_norm(M: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``σ̄(U⊥ᴴ X)`` for each pair of the stacks ``M`` (n, r, k) and ``X`` (n, r, c): ``U⊥`` an
+    orthonormal basis of the orthogonal complement of the range of ``M``, its rank counted above
+    ``max(r, k) ε σ̄(M)``.  ``U⊥ᴴ X`` is the rows of ``Uᴴ X`` beyond the rank (``M = U Σ Vᴴ``), so
+    the others are zeroed instead of cut: one stacked SVD for all points whatever their ranks."""
+    n, r = M.shape[0], M.shape[1]
+    if not (r and X.shape[2]):
+        return np.zeros(n)
+    if not M.shape[2]:          # no columns: the complement is the whole space
+        return np.linalg.svd(X, compute_uv=False)[:, 0]
+    U, sv, _ = np.linalg.svd(M, full_matrices=True)
+    rank = np.sum(sv > max(M.shape[1:]) * _EPS * sv[:, :1], axis=1)
+    Y = np.conj(np.swapaxes(U, 1, 2)) @ X
+    Y = np.where(np.arange(r)[None, :, None] >= rank[:, None, None], Y, 0.0)
+    return np.linalg.svd(Y, compute_uv=False)[:, 0]
 
 
-def _parrott(P11: np.ndarray, P12: np.ndarray, P21: np.ndarray) -> float:
-    Uc, Vc = _complement(P12), _complement(P21.conj().T)
-    a = np.linalg.norm(Uc.conj().T @ P11, 2) if Uc.shape[1] and P11.size else 0.0
-    b = np.linalg.norm(P11 @ Vc, 2) if Vc.shape[1] and P11.size else 0.0
-    return float(max(a, b))
+def _bounded_parrott(G: np.ndarray, nz: int, nw: int) -> np.ndarray:
+    """Parrott's value ``max(σ̄(U⊥ᴴ P11), σ̄(P11 V⊥))`` of each response of the stack
+    ``G = [[P11, P12], [P21, P22]]`` (n, nz + ny, nw + nu), less its rounding error ``10³ ε ‖G‖``;
+    0 for a response that is not finite (a pole in floating point)."""
+    out = np.zeros(G.shape[0])
+    ok = np.all(np.isfinite(G), axis=(1, 2))
+    if not (ok.any() and nz and nw):
+        return out
+    Gk = G[ok]
+    P11, P12, P21 = Gk[:, :nz, :nw], Gk[:, :nz, nw:], Gk[:, nz:, :nw]
+    a = _complement_norm(P12, P11)
+    b = _complement_norm(np.conj(np.swapaxes(P21, 1, 2)), np.conj(np.swapaxes(P11, 1, 2)))  # σ̄(P11 V⊥)
+    err = 1e3 * _EPS * np.linalg.svd(Gk, compute_uv=False)[:, 0]
+    out[ok] = np.maximum(np.maximum(a, b) - err, 0.0)
+    return out
 
 
 def parrott_at_infinity(g: GeneralizedPlant) -> float:
@@ -63,21 +83,16 @@ def parrott_at_infinity(g: GeneralizedPlant) -> float:
     one."""
     if not g.nz or not g.nw:
         return 0.0
-    return _bounded_parrott(np.block([[g.D11, g.D12], [g.D21, np.zeros((g.ny, g.nu))]]), g.nz, g.nw)
-
-
-def _bounded_parrott(G: np.ndarray, nz: int, nw: int) -> float:
-    """Parrott's value of the response ``G = [[P11, P12], [P21, P22]]`` less its rounding error
-    ``10³ ε ‖G‖``; 0 for a response that is not finite (a pole in floating point)."""
-    if not np.all(np.isfinite(G)):
-        return 0.0
-    err = 1e3 * _EPS * float(np.linalg.norm(G, 2))
-    return max(_parrott(G[:nz, :nw], G[:nz, nw:], G[nz:, :nw]) - err, 0.0)
+    G = np.block([[g.D11, g.D12], [g.D21, np.zeros((g.ny, g.nu))]])
+    return float(_bounded_parrott(G[None], g.nz, g.nw)[0])
 
 
 def _parrott_values(g: GeneralizedPlant, points: np.ndarray) -> np.ndarray:
     """:func:`_bounded_parrott` at the complex ``points`` (``s`` or ``z``); 0 at a pole of the plant."""
-    return np.array([0.0 if G is None else _bounded_parrott(G, g.nz, g.nw) for G in _responses(g.ss(), points)])
+    shape = (g.nz + g.ny, g.nw + g.nu)
+    G = np.stack([np.full(shape, np.nan, complex) if R is None else R for R in _responses(g.ss(), points)]) \
+        if len(points) else np.zeros((0,) + shape, complex)
+    return _bounded_parrott(G, g.nz, g.nw)
 
 
 def _responses(sys, points: np.ndarray) -> list:
