@@ -87,10 +87,12 @@ def parrott_at_infinity(g: GeneralizedPlant) -> float:
     return float(_bounded_parrott(G[None], g.nz, g.nw)[0])
 
 
-def _parrott_values(g: GeneralizedPlant, points: np.ndarray) -> np.ndarray:
-    """:func:`_bounded_parrott` at the complex ``points`` (``s`` or ``z``); 0 at a pole of the plant."""
+def _parrott_values(g: GeneralizedPlant, points: np.ndarray, sys=None) -> np.ndarray:
+    """:func:`_bounded_parrott` at the complex ``points`` (``s`` or ``z``); 0 at a pole of the plant.
+    ``sys``: ``g.ss()`` when the caller evaluates many times (building it costs more than a point)."""
     shape = (g.nz + g.ny, g.nw + g.nu)
-    G = np.stack([np.full(shape, np.nan, complex) if R is None else R for R in _responses(g.ss(), points)]) \
+    sys = g.ss() if sys is None else sys
+    G = np.stack([np.full(shape, np.nan, complex) if R is None else R for R in _responses(sys, points)]) \
         if len(points) else np.zeros((0,) + shape, complex)
     return _bounded_parrott(G, g.nz, g.nw)
 
@@ -230,14 +232,15 @@ def unstable_region_bound(g: GeneralizedPlant, n_grid: int = 30) -> tuple[float,
     om = np.r_[0.0, np.geomspace(lo, hi, n_grid)]
     grid = np.array([(a, b) for a in sig for b in om])
     pts = np.array([_region_point(x, g.dt) for x in grid])
-    vals = _parrott_values(g, pts)
+    sys = g.ss()
+    vals = _parrott_values(g, pts, sys)
     for k in np.argsort(vals)[::-1][:3]:
         if vals[k] <= 0:
             break
-        res = minimize(lambda x: -_parrott_values(g, np.array([_region_point(x, g.dt)]))[0], grid[k],
+        res = minimize(lambda x: -_parrott_values(g, np.array([_region_point(x, g.dt)]), sys)[0], grid[k],
                        method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-10 * vals[k], "maxfev": 200})
         x = res.x if -res.fun >= vals[k] else grid[k]
-        val = float(_parrott_values(g, np.array([_region_point(x, g.dt)]))[0])  # the bound is this evaluation
+        val = float(_parrott_values(g, np.array([_region_point(x, g.dt)]), sys)[0])  # the bound is this evaluation
         if val > best[0]:
             best = (val, _region_point(x, g.dt), "region")
     return best
