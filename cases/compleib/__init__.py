@@ -171,7 +171,7 @@ def run(ctx: CaseContext) -> Section:
              "full information / full control test: the existence test of the plant with the state measured, "
              "resp. controlled, which a singular plant's side still meets; lmi dual; parrott). K: where an LMI cell's "
              "controller came from — its own reconstruction (LMI) or, on a singular plant, the incumbent its search "
-             "starts from (ε-reg. Riccati: the ε-regularised plant's central controller, ε down from 1e-3 in the "
+             "starts from (ε-regularised Riccati: the ε-regularised plant's central controller, ε down from 1e-3 in the "
              "normalised plant's units while it improves, certified on the plant itself). s: the synthesis's own wall time; SDPs: how many SDPs the LMI synthesis solved; "
              "s in solver: the seconds inside the SDP solvers; total/solver: the cell's time over that (targets "
              "≤ 1.5, ≤ 6 SDPs on regular plants, LMI ≤ 5× Riccati on regular plants with n ≤ 20). Every SDP solver "

@@ -32,7 +32,8 @@ def hinf_row(task) -> dict:
     own wall time), ``regularized``, and ``refused`` (the assumption that stopped the method) or
     ``None``; for the LMI method ``sdp_solves`` (how many SDPs the synthesis solved),
     ``solver_seconds`` (the time inside the SDP solvers), ``bound`` (which proven lower bound won) and
-    ``controller`` (``"LMI"``, or ``"ε-reg. Riccati"`` when the incumbent of a singular plant won).
+    ``controller`` (the LMI result's ``info["controller_source"]``: ``"LMI"``, or ``"ε-regularised
+    Riccati"`` when the incumbent of a singular plant won).
     """
     P, nmeas, ncon = task.data
     regularized = False
@@ -56,11 +57,4 @@ def hinf_row(task) -> dict:
             "regularized": regularized, "refused": None,
             "sdp_solves": None if solves is None else len(solves),
             "solver_seconds": None if solves is None else float(r.info.get("solver_seconds", 0.0)),
-            "bound": str(r.lower_bound.method), "controller": _controller_source(r)}
-
-
-def _controller_source(r) -> str | None:
-    """Where an LMI result's controller came from (``None`` for the Riccati method)."""
-    if r.method != "lmi" or r.K is None:
-        return None
-    return "ε-reg. Riccati" if "regularised" in str(r.info.get("controller", "")) else "LMI"
+            "bound": str(r.lower_bound.method), "controller": r.info.get("controller_source") if isinstance(r.info, dict) else None}

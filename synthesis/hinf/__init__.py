@@ -5,8 +5,8 @@ from .hinfsyn import hinfsyn, plant_of
 from .riccati import GammaBracket, riccati_bracket
 from .existence import RiccatiTest, full_information_test, parrott_bound, riccati_test
 from .relaxation_bound import RelaxationBound, relaxation_bound
-from .regularised_candidate import RegularisedIncumbent, RegularisedTry, regularised_incumbent
+from .regularised_candidate import RegularisedIncumbent, RegularisedTry, regularised_incumbent, regularised_scale
 
 __all__ = ["hinfsyn", "bisect_gamma", "plant_of", "RiccatiTest", "riccati_test", "full_information_test", "parrott_bound",
            "RelaxationBound", "relaxation_bound", "GammaBracket", "riccati_bracket",
-           "RegularisedIncumbent", "RegularisedTry", "regularised_incumbent"]
+           "RegularisedIncumbent", "RegularisedTry", "regularised_incumbent", "regularised_scale"]

@@ -36,7 +36,6 @@ from ..core.certificate import Certificate, Check
 from ..fullorder.sgc import LmiVariables, PoleRegion, lmi_variables, reconstruct_controller
 from ..lti import GeneralizedPlant
 from ..fullorder.normalize import DATA_SCALE, NormalizedPlant, normalize_plant, retry_splits
-from ..fullorder.regularise import regularised_plant
 from ..core.result import LowerBound, SynthesisResult, certified_better, make_result
 from ..core.solve import RECHECKED, SolveRecord, solve_lmi, solve_sdp, structured_options
 from ..core.structured import to_cvxpy
@@ -47,16 +46,13 @@ from .reconstruct import controller_variables, feedthrough
 from ..core.candidates import LevelSearch, certify_normalized
 from .pointwise_bound import pointwise_parrott_bound, unstable_region_bound
 from .relaxation_bound import RelaxationBound, relaxation_bound
-from .regularised_candidate import EPS_LADDER, RegularisedIncumbent, regularised_incumbent
+from .regularised_candidate import RegularisedIncumbent, regularised_incumbent, regularised_scale
 from .riccati import riccati_bracket
 from ..fullorder.bounded_real import coupling_problem, hinf_lmi_constraints
 
 __all__ = ["lmi_hinf", "LmiSetup", "EliminationSolve", "solve_elimination", "balancing_transform", "fixed_modes"]
 
 _BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3)
-# ε of the regularised plant that sets a singular plant's γ-normalisation: the incumbent ladder's
-# first, whose coarse bracket then serves both
-_REGULARISATION = EPS_LADDER[0]
 # relative width of the Riccati bracket of a regular plant: ten times finer than the 1e-5 accuracy
 # the controller search aims at (each halving of the width costs one Riccati test)
 _BRACKET_GTOL = 1e-7
@@ -144,26 +140,14 @@ def _is_regular(g: GeneralizedPlant, gn: GeneralizedPlant, bilinear: bool) -> bo
     return True
 
 
-def _gamma_scale(g: GeneralizedPlant, regular: bool) -> tuple[float, Any, float | None]:
-    """The γ-normalisation ``c``, for a regular plant the fine Riccati bracket (else ``None``), and
-    for a singular one the upper end of the coarse (1 %) bracket of its ε-regularised plant
-    (ε = ``_REGULARISATION``), which is then ``c`` (``None`` and ``c = 1`` when that plant cannot
-    be bracketed)."""
-    if regular:
-        nrm = normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=DATA_SCALE)
-        coarse = riccati_bracket(nrm.g, gtol=1e-2)
-        c = coarse.upper.gamma * nrm.gamma_scale
-        fine = riccati_bracket(normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g,
-                               gtol=_BRACKET_GTOL, hint=(coarse.lower_value * nrm.gamma_scale / c, 1.0))
-        return c, fine, None
-    base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
-    gr = regularised_plant(base.g, _REGULARISATION)
-    try:
-        gr_n = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
-        c = riccati_bracket(gr_n.g, gtol=1e-2).upper.gamma * gr_n.gamma_scale * base.gamma_scale
-        return c, None, c
-    except (ValueError, AssumptionError, np.linalg.LinAlgError):
-        return 1.0, None, None
+def _regular_scale(g: GeneralizedPlant) -> tuple[float, Any]:
+    """The γ-normalisation ``c`` of a regular plant and its fine Riccati bracket."""
+    nrm = normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=DATA_SCALE)
+    coarse = riccati_bracket(nrm.g, gtol=1e-2)
+    c = coarse.upper.gamma * nrm.gamma_scale
+    fine = riccati_bracket(normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g,
+                           gtol=_BRACKET_GTOL, hint=(coarse.lower_value * nrm.gamma_scale / c, 1.0))
+    return c, fine
 
 
 @dataclass(frozen=True)
@@ -352,12 +336,15 @@ def _next_level_reason(last: dict, search: LevelSearch) -> str:
             "(lower bound × (1 + gap_tol/10))")
 
 
-def _finish(search, attempts, prob, common, info, v, setup, t0) -> SynthesisResult:
+def _finish(search, attempts, prob, common, info, v, setup, t0,
+            incumbent: RegularisedIncumbent | None = None) -> SynthesisResult:
     info["controller_attempts"] = attempts
     seconds = time.perf_counter() - t0
     best = search.best
-    if best is not None:
-        info["controller"] = best.label  # which candidate the answer is (reconstruction or incumbent)
+    if best is not None:  # which candidate the answer is: a reconstruction or the incumbent
+        info["controller"] = best.label
+        info["controller_source"] = ("ε-regularised Riccati" if incumbent is not None and best is incumbent.controller
+                                     else "LMI")
     if best is None:
         cert = Certificate((Check("controller reconstruction", False,
                                   detail="; ".join(f"γ={a['gamma']:.6g}: {a['status']}" for a in attempts)),))
@@ -386,7 +373,11 @@ def lmi_hinf(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma: float | N
     check_stabilizable_detectable(g)
     nrm0 = normalize_plant(g, bilinear=g.dt > 0, orthonormal=False)
     regular = _is_regular(g, nrm0.g, g.dt > 0)
-    c, bracket, c_regularised = _gamma_scale(g, regular)
+    if regular:
+        c, bracket = _regular_scale(g)
+    else:  # the ε-regularised plant's coarse bracket (1 when it has none)
+        c_regularised, bracket = regularised_scale(g), None
+        c = 1.0 if c_regularised is None else c_regularised
     # a singular plant's Riccati-type bound: the relaxation of its singular side (once per plant)
     relaxed = None if regular else relaxation_bound(
         normalize_plant(g, bilinear=True, orthonormal=True, gamma_scale=c).g)
@@ -499,7 +490,8 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
         # elimination LMI gave no point to reconstruct from
         search, attempts = LevelSearch(target=target), []
         _offer_incumbent(search, attempts, incumbent)
-        return _finish(search, attempts, to_cvxpy(elimination_program(lmi_c)).problem, common, info, v, setup, t0)
+        return _finish(search, attempts, to_cvxpy(elimination_program(lmi_c)).problem, common, info, v, setup, t0,
+                       incumbent)
     if not best_pass.record.has_point and gamma is None:
         cert = Certificate((Check("elimination LMI solved", False, detail=f"{best_pass.record.status}: {best_pass.record.message}"),))
         return make_result(K=None, gamma=np.inf, closed_loop=None, certificate=cert, seconds=time.perf_counter() - t0,
@@ -522,7 +514,7 @@ def _lmi_hinf_split(P_ss, g: GeneralizedPlant, *, solver, solver_opts, gamma, ga
         if search2.best is not None and (search.best is None or certified_better(
                 search2.best.passed, search2.best.achieved, search.best.passed, search.best.achieved)):
             search, prob = search2, prob2
-    return _finish(search, attempts, prob, common, info, v, setup, t0)
+    return _finish(search, attempts, prob, common, info, v, setup, t0, incumbent)
 
 
 def _constrained(setup: LmiSetup, constraints: tuple, *, gamma=None, backoff=None) -> SynthesisResult:

@@ -30,7 +30,7 @@ from ..fullorder.regularise import regularised_plant
 from ..lti import GeneralizedPlant
 from .riccati import central_controller, riccati_bracket
 
-__all__ = ["EPS_LADDER", "RegularisedTry", "RegularisedIncumbent", "regularised_incumbent"]
+__all__ = ["EPS_LADDER", "RegularisedTry", "RegularisedIncumbent", "regularised_incumbent", "regularised_scale"]
 
 EPS_LADDER = (1e-3, 1e-4, 1e-5, 1e-6)   # ε in the normalised plant's units, tried in turn
 _GTOL = 1e-6                            # relative width of the regularised plant's bracket
@@ -83,13 +83,13 @@ def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER,
     >>> bool(best.passed), round(best.achieved, 5)      # the singular optimum is 1/sqrt(5)
     (True, 0.44721)
     """
-    base = normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
+    base = _base(g)
     best: Certified | None = None
     kept_eps, level, tries = np.nan, np.nan, []
     scale = None if scale is None else float(scale) / base.gamma_scale   # in base.g's units
     for eps in eps_ladder:
         try:
-            cand, lv, t, scale = _central_at(base, float(eps), P_ss, g, scale)
+            cand, lv, t, next_scale = _central_at(base, float(eps), P_ss, g, scale)
         except (ValueError, AssumptionError, np.linalg.LinAlgError) as exc:
             tries.append(RegularisedTry(float(eps), np.nan, np.inf, 0, f"regularised plant not bracketed: {exc}"))
             break
@@ -103,10 +103,48 @@ def regularised_incumbent(g: GeneralizedPlant, P_ss, *, eps_ladder=EPS_LADDER,
             break
         tries.append(t)
         best, kept_eps, level = cand, float(eps), lv
+        scale = next_scale
     return RegularisedIncumbent(best, kept_eps, level, tuple(tries))
 
 
-def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant, scale: float | None = None):
+def regularised_scale(g: GeneralizedPlant, eps: float = EPS_LADDER[0]) -> float | None:
+    """The upper end (original units) of the coarse (1 %) Riccati bracket of ``g`` regularised with
+    ``eps`` in its normalised units — the γ-normalisation of a singular plant, and the ``scale`` of
+    :func:`regularised_incumbent`'s first ε; ``None`` when that plant cannot be bracketed.
+
+    Examples
+    --------
+    >>> from synthesis import partition
+    >>> from synthesis.hinf import regularised_scale
+    >>> from synthesis.reference import singular_d12
+    >>> c = regularised_scale(partition(*singular_d12()))
+    >>> bool(0.4472 <= c <= 0.4472 * 1.02)      # within 1 % above the regularised optimum ≈ 1/sqrt(5)
+    True
+    """
+    base = _base(g)
+    try:
+        scale, _, _ = _coarse(regularised_plant(base.g, eps))
+    except (ValueError, AssumptionError, np.linalg.LinAlgError):
+        return None
+    return scale * base.gamma_scale
+
+
+def _base(g: GeneralizedPlant) -> NormalizedPlant:
+    """The normalised plant ε is measured in (a discrete plant in its bilinear image)."""
+    return normalize_plant(g, bilinear=True, orthonormal=False, gamma_scale=DATA_SCALE)
+
+
+def _coarse(gr: GeneralizedPlant) -> tuple[float, tuple[float, float], int]:
+    """The coarse (1 %) bracket of the regular plant ``gr``: its upper end (``gr``'s units), the hint
+    it gives a fine bracket normalised by that end, and the Riccati tests spent."""
+    n0 = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
+    coarse = riccati_bracket(n0.g, gtol=1e-2)
+    scale = coarse.upper.gamma * n0.gamma_scale
+    return scale, (coarse.lower_value * n0.gamma_scale / scale, 1.0), coarse.tests
+
+
+def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant,
+                scale: float | None = None) -> tuple[Certified | None, float, RegularisedTry, float]:
     """The best certified central controller of ``base.g`` regularised with ``eps``: a fine bracket
     (relative width ``_GTOL``) at γ ≈ 1, then the back-offs ``_BACKOFFS`` until one does not
     improve (:class:`LevelSearch`).  The γ-normalisation is ``scale`` (``base.g``'s units), the
@@ -115,14 +153,10 @@ def _central_at(base: NormalizedPlant, eps: float, P_ss, g: GeneralizedPlant, sc
     the controller, its level (original units), the record and this ε's optimum in ``base.g``'s
     units (the next ε's ``scale``)."""
     gr = regularised_plant(base.g, eps)
-    tests = 0
     if scale is None:
-        n0 = normalize_plant(gr, orthonormal=True, gamma_scale=DATA_SCALE)
-        coarse = riccati_bracket(n0.g, gtol=1e-2)
-        scale = coarse.upper.gamma * n0.gamma_scale
-        hint, tests = (coarse.lower_value * n0.gamma_scale / scale, 1.0), coarse.tests
+        scale, hint, tests = _coarse(gr)
     else:
-        hint = (1.0 - 1e-2, 1.0)
+        hint, tests = (1.0 - 1e-2, 1.0), 0
     n1 = normalize_plant(gr, orthonormal=True, gamma_scale=scale)
     fine = riccati_bracket(n1.g, gtol=_GTOL, hint=hint)
     unit = scale * base.gamma_scale  # a γ of n1.g in the original plant's units
